@@ -1,0 +1,112 @@
+"""Test automation for the monorepo: one virtualenv per package, so undeclared deps fail.
+
+Sessions: ``lint``, ``tests`` (per package), ``isolated`` (learncurve alone with only its
+runtime deps), ``integration`` (cross-package tests/ with everything installed) and ``bench``
+(benchmarks; not run by default). Every install uses constraints.txt, which pins torch to the
+CPU build (a bare ``torch`` would pull a multi-GB CUDA build).
+"""
+
+from __future__ import annotations
+
+import tomllib
+from pathlib import Path
+
+import nox
+
+ROOT = Path(__file__).parent
+CONSTRAINTS = str(ROOT / "constraints.txt")
+PACKAGES = sorted(p.parent.name for p in (ROOT / "packages").glob("*/pyproject.toml"))
+
+nox.options.default_venv_backend = "virtualenv"
+nox.options.sessions = ["lint", "tests", "isolated", "integration"]
+nox.options.error_on_missing_interpreters = True
+
+
+def _project(package: str) -> dict:
+    with open(ROOT / "packages" / package / "pyproject.toml", "rb") as f:
+        return tomllib.load(f)["project"]
+
+
+def _local_deps(package: str) -> list[str]:
+    """Sibling packages that ``package`` depends on, dependencies first."""
+    names = {_project(p)["name"]: p for p in PACKAGES}
+    order: list[str] = []
+
+    def visit(pkg: str) -> None:
+        for req in _project(pkg).get("dependencies", []):
+            dist = req.split(";")[0].split("[")[0]
+            for sep in "<>=!~ ":
+                dist = dist.split(sep)[0]
+            if dist in names and names[dist] not in order:
+                visit(names[dist])
+                order.append(names[dist])
+
+    visit(package)
+    return order
+
+
+def install_packages(session: nox.Session, packages: list[str], extras: str = "") -> None:
+    """Install local packages (and their local siblings) with the constraints file."""
+    targets: list[str] = []
+    for pkg in packages:
+        for dep in [*_local_deps(pkg), pkg]:
+            path = f"./packages/{dep}"
+            if dep == pkg and extras:
+                path += f"[{extras}]"
+            if path not in targets:
+                targets.append(path)
+    session.install("-c", CONSTRAINTS, *targets)
+
+
+@nox.session
+def lint(session: nox.Session) -> None:
+    """ruff check and ruff format --check over the whole repository."""
+    session.install("-c", CONSTRAINTS, "ruff")
+    session.run("ruff", "check", ".")
+    session.run("ruff", "format", "--check", ".")
+
+
+@nox.session
+@nox.parametrize("package", PACKAGES)
+def tests(session: nox.Session, package: str) -> None:
+    """One package's tests in its own virtualenv with only its declared dependencies."""
+    install_packages(session, [package], extras="test")
+    session.run("pytest", f"packages/{package}/tests", *session.posargs)
+
+
+ISOLATION_CHECK = """
+import importlib.metadata as md, sys
+allowed = {"learncurve", "numpy", "scipy", "pip", "setuptools", "wheel"}
+found = {d.metadata["Name"].lower() for d in md.distributions()}
+extra = found - allowed
+assert not extra, f"learncurve pulled in more than numpy/scipy: {sorted(extra)}"
+import learncurve
+fit = learncurve.fit_curve([50, 100, 150, 200], [1.0, 1.8, 2.3, 2.6])
+assert fit.identifiable, fit
+forbidden = {"torch", "numba", "gymnasium"} & set(sys.modules)
+assert not forbidden, f"importing learncurve imported {sorted(forbidden)}"
+print("learncurve alone:", sorted(found), "->", fit.status.value, round(fit.alpha, 3))
+"""
+
+
+@nox.session
+def isolated(session: nox.Session) -> None:
+    """learncurve installed alone, as a user would: only numpy/scipy may come with it."""
+    session.install("./packages/learncurve")
+    session.run("python", "-c", ISOLATION_CHECK)
+    session.run("python", "examples/learncurve_two_learners.py")
+
+
+@nox.session
+def integration(session: nox.Session) -> None:
+    """Cross-package tests in tests/: repository layout, README examples, examples/."""
+    install_packages(session, PACKAGES, extras="test")
+    session.run("pytest", "tests", *session.posargs)
+
+
+@nox.session
+def bench(session: nox.Session) -> None:
+    """Run every benchmark script (prints figures; not part of CI)."""
+    install_packages(session, PACKAGES)
+    for script in sorted((ROOT / "benchmarks").glob("*.py")):
+        session.run("python", str(script.relative_to(ROOT)), *session.posargs)

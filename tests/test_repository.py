@@ -1,0 +1,90 @@
+"""Repository contracts: package layout, static versions, README commands, README examples."""
+
+from __future__ import annotations
+
+import importlib
+import re
+import subprocess
+import sys
+import tomllib
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parents[1]
+PACKAGE_DIRS = sorted(p.parent for p in (ROOT / "packages").glob("*/pyproject.toml"))
+FENCE = re.compile(r"```(\w*)\n(.*?)```", re.S)
+
+
+def project(pkg_dir: Path) -> dict:
+    with open(pkg_dir / "pyproject.toml", "rb") as f:
+        return tomllib.load(f)["project"]
+
+
+def import_name(pkg_dir: Path) -> str:
+    return project(pkg_dir)["name"].replace("-", "_")
+
+
+def test_there_are_packages():
+    assert PACKAGE_DIRS, "no packages/*/pyproject.toml found"
+
+
+@pytest.mark.parametrize("pkg_dir", PACKAGE_DIRS, ids=lambda p: p.name)
+def test_package_layout(pkg_dir):
+    name = import_name(pkg_dir)
+    for rel in ("README.md", "CHANGELOG.md", f"src/{name}/__init__.py", f"src/{name}/py.typed"):
+        assert (pkg_dir / rel).is_file(), f"{pkg_dir.name} lacks {rel}"
+    assert list((pkg_dir / "tests").glob("test_*.py")), f"{pkg_dir.name} has no tests"
+    meta = project(pkg_dir)
+    assert "version" in meta, "versions are static in pyproject.toml"
+    assert "dynamic" not in meta or "version" not in meta["dynamic"]
+
+
+@pytest.mark.parametrize("pkg_dir", PACKAGE_DIRS, ids=lambda p: p.name)
+def test_installed_version_matches_pyproject_and_changelog(pkg_dir):
+    version = project(pkg_dir)["version"]
+    module = importlib.import_module(import_name(pkg_dir))
+    assert module.__version__ == version
+    assert f"## {version}" in (pkg_dir / "CHANGELOG.md").read_text()
+
+
+@pytest.mark.parametrize("pkg_dir", PACKAGE_DIRS, ids=lambda p: p.name)
+def test_readme_python_examples_run(pkg_dir, tmp_path, monkeypatch):
+    """Every ```python block of a package README runs (they are the documented API)."""
+    blocks = [
+        code
+        for lang, code in FENCE.findall((pkg_dir / "README.md").read_text())
+        if lang == "python"
+    ]
+    assert blocks, f"{pkg_dir.name}/README.md shows no python example"
+    monkeypatch.chdir(tmp_path)
+    for code in blocks:
+        exec(compile(code, f"{pkg_dir.name}/README.md", "exec"), {"__name__": "__readme__"})
+
+
+def readme_commands() -> list[str]:
+    text = (ROOT / "README.md").read_text()
+    return [code.strip() for lang, code in FENCE.findall(text) if lang in ("bash", "sh")]
+
+
+def test_ci_runs_exactly_the_readme_test_command():
+    commands = readme_commands()
+    test_cmd = [c for c in commands if c.endswith("&& nox")]
+    assert len(test_cmd) == 1, f"README must show one test command ending in '&& nox': {commands}"
+    ci = (ROOT / ".ci" / "run").read_text()
+    assert test_cmd[0] in ci.splitlines()
+
+
+def test_readme_commands_use_the_constraints_file():
+    for cmd in readme_commands():
+        if "pip install" in cmd:
+            assert "-c constraints.txt" in cmd, f"unconstrained install in README: {cmd}"
+
+
+@pytest.mark.parametrize("script", sorted((ROOT / "examples").glob("*.py")), ids=lambda p: p.name)
+def test_examples_run(script):
+    done = subprocess.run(
+        [sys.executable, str(script)], capture_output=True, text=True, cwd=ROOT, timeout=600
+    )
+    assert done.returncode == 0, done.stderr
+    assert done.stdout.strip(), f"{script.name} printed nothing"
