@@ -1,0 +1,23 @@
+"""voxelsim: a numba voxel soft-body engine re-implementing Evolution Gym's physics.
+
+Build a world from :class:`WorldObject` grids (or take a task world from
+:mod:`voxelsim.worlds`), then step many worlds at once with :class:`Simulator`.
+"""
+
+from voxelsim import worlds
+from voxelsim._build import WorldModel, WorldObject, build_world, full_connectivity, is_connected
+from voxelsim._sim import Simulator, orientation
+
+__version__ = "0.1.0"
+
+__all__ = [
+    "Simulator",
+    "WorldModel",
+    "WorldObject",
+    "__version__",
+    "build_world",
+    "full_connectivity",
+    "is_connected",
+    "orientation",
+    "worlds",
+]

@@ -1,0 +1,239 @@
+"""Packing many :class:`WorldModel` into one flat batch of arrays for the kernels.
+
+Every world's points, springs, cells and objects are concatenated; ``w_*`` offset arrays give
+each world's range and all indices are global. Precomputed subsets keep the per-substep work
+to what can change a result: *dynamic* points (free points, plus fixed points that share a
+spring with a free point or belong to a rigid cell, whose in-stage motion the spec keeps) and
+the springs that touch them. Fixed terrain that touches no free point is never integrated.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from typing import NamedTuple
+
+import numpy as np
+
+from voxelsim import constants as K
+from voxelsim._build import WorldModel
+
+
+class Topology(NamedTuple):
+    """Constant arrays of a batch (global indices)."""
+
+    fixed: np.ndarray  # (P,) bool
+    dynamic: np.ndarray  # (P,) bool
+    spr_a: np.ndarray  # (S,)
+    spr_b: np.ndarray
+    rest0: np.ndarray
+    stiff: np.ndarray
+    w_pt: np.ndarray  # (B+1,) offsets into points
+    w_dyn: np.ndarray  # (B+1,) offsets into dyn_pts
+    dyn_pts: np.ndarray
+    w_aspr: np.ndarray  # (B+1,) offsets into act_spr_idx (springs touching a dynamic point)
+    aspr: np.ndarray
+    w_rig: np.ndarray  # (B+1,) offsets into rig_cells
+    rig_cells: np.ndarray
+    w_act: np.ndarray  # (B+1,) offsets into act_springs
+    act_springs: np.ndarray  # (n_act, 2) spring indices
+    act_count: np.ndarray  # (S,) float: number of actuators driving each spring
+    w_touch: np.ndarray  # (B+1,) offsets into touched
+    touched: np.ndarray  # springs driven by at least one actuator, ascending
+    w_obj: np.ndarray  # (B+1,) offsets into objects
+    obj_robot: np.ndarray  # (O,) bool
+    obj_static: np.ndarray  # (O,) bool: every point fixed and not dynamic
+    obj_surf: np.ndarray  # (O+1,) offsets into surf_cells
+    surf_cells: np.ndarray
+    obj_gx: np.ndarray  # (O,) grid position and shape
+    obj_gy: np.ndarray
+    obj_h: np.ndarray
+    obj_w: np.ndarray
+    obj_lut: np.ndarray  # (O+1,) offsets into lut (static objects only)
+    lut: np.ndarray  # row-major cell index per grid cell of a static object, -1 if none
+    cell_corners: np.ndarray  # (N, 4)
+    cell_sides: np.ndarray  # (N, 4)
+    cell_surface: np.ndarray  # (N, 4) bool
+    cell_ends: np.ndarray  # (N, 4, 2)
+    cell_rc: np.ndarray  # (N, 2)
+    cell_static: np.ndarray  # (N,) bool
+
+
+class State(NamedTuple):
+    """Mutable arrays of a batch."""
+
+    pos: np.ndarray  # (P, 2)
+    vel: np.ndarray
+    pos_last: np.ndarray
+    u: np.ndarray  # true (finite-difference) velocity
+    goal: np.ndarray  # (S,)
+    rest: np.ndarray  # (S,)
+    coll: np.ndarray  # (P, 2) collision forces of the substep
+    xs: np.ndarray  # (P, 2) RK4 stage state and scratch
+    vs: np.ndarray
+    force: np.ndarray
+    inc_x: np.ndarray
+    inc_v: np.ndarray
+    delta: np.ndarray
+    boxes: np.ndarray  # (N, 4) x0, x1, y0, y1 of each cell
+    init_pos: np.ndarray  # snapshot 0
+    snap_pos: np.ndarray  # snapshot of the current step
+    snap_vel: np.ndarray
+    prev_pos: np.ndarray  # snapshot of the previous step
+    prev_vel: np.ndarray
+    steps: np.ndarray  # (B,) step counter
+
+
+def _offsets(counts: Sequence[int]) -> np.ndarray:
+    return np.concatenate([[0], np.cumsum(counts)]).astype(np.int64)
+
+
+def pack(models: Sequence[WorldModel]) -> Topology:
+    """Concatenate ``models`` into one :class:`Topology`."""
+    fixed, dynamic, spr_a, spr_b, rest0, stiff = [], [], [], [], [], []
+    dyn_pts, aspr, rig_cells, act_springs, act_count, touched = [], [], [], [], [], []
+    obj_robot, obj_static, surf_cells, gx, gy, oh, ow, luts = [], [], [], [], [], [], [], []
+    corners, sides, surface, ends, rc, cstatic = [], [], [], [], [], []
+    n_pt = n_sp = n_cell = 0
+    counts = {k: [] for k in ("pt", "dyn", "aspr", "rig", "act", "obj", "touch")}
+    surf_counts, lut_counts = [], []
+    for m in models:
+        P, S = m.n_points, m.n_springs
+        a, b = m.spring_ab[:, 0], m.spring_ab[:, 1]
+        dyn = ~m.fixed.copy()
+        free_spring = dyn[a] | dyn[b]
+        dyn[a[free_spring]] = True
+        dyn[b[free_spring]] = True
+        rigid = np.flatnonzero(m.cell_material == K.RIGID)
+        dyn[m.cell_corners[rigid].ravel()] = True
+        spring_dyn = dyn[a] | dyn[b]
+        fixed.append(m.fixed)
+        dynamic.append(dyn)
+        spr_a.append(a + n_pt)
+        spr_b.append(b + n_pt)
+        rest0.append(m.rest0)
+        stiff.append(m.stiffness)
+        dyn_pts.append(np.flatnonzero(dyn) + n_pt)
+        aspr.append(np.flatnonzero(spring_dyn) + n_sp)
+        rig_cells.append(rigid + n_cell)
+        act_springs.append(m.act_springs + n_sp)
+        n_drive = np.bincount(m.act_springs.ravel(), minlength=S).astype(np.float64)
+        act_count.append(n_drive)
+        touched.append(np.flatnonzero(n_drive) + n_sp)
+        c_static = ~dyn[m.cell_corners].any(axis=1)
+        for oi, info in enumerate(m.objects):
+            cells = np.arange(info.cells.start, info.cells.stop)
+            surf = cells[m.cell_surface[cells].any(axis=1)]
+            static = bool(c_static[cells].all())
+            obj_robot.append(info.is_robot)
+            obj_static.append(static)
+            surf_cells.append(surf + n_cell)
+            surf_counts.append(surf.size)
+            h, w = info.structure.shape
+            gx.append(info.x)
+            gy.append(info.y)
+            oh.append(h)
+            ow.append(w)
+            if static:
+                lut = -np.ones(h * w, dtype=np.int64)
+                r, c = m.cell_rc[surf, 0], m.cell_rc[surf, 1]
+                lut[r * w + c] = surf + n_cell
+                luts.append(lut)
+                lut_counts.append(lut.size)
+            else:
+                lut_counts.append(0)
+            del oi
+        corners.append(m.cell_corners + n_pt)
+        sides.append(m.cell_sides + n_sp)
+        surface.append(m.cell_surface)
+        ends.append(m.cell_side_ends + n_pt)
+        rc.append(m.cell_rc)
+        cstatic.append(c_static)
+        for k, v in (
+            ("pt", P),
+            ("dyn", int(dyn.sum())),
+            ("aspr", int(spring_dyn.sum())),
+            ("rig", rigid.size),
+            ("act", m.n_actuators),
+            ("obj", len(m.objects)),
+            ("touch", int(np.count_nonzero(n_drive))),
+        ):
+            counts[k].append(v)
+        n_pt += P
+        n_sp += S
+        n_cell += len(m.cell_material)
+
+    def cat(parts, dtype, shape_tail=()):
+        parts = [np.asarray(p, dtype=dtype).reshape(-1, *shape_tail) for p in parts]
+        return np.ascontiguousarray(
+            np.concatenate(parts) if parts else np.zeros((0, *shape_tail), dtype)
+        )
+
+    return Topology(
+        fixed=cat(fixed, bool),
+        dynamic=cat(dynamic, bool),
+        spr_a=cat(spr_a, np.int64),
+        spr_b=cat(spr_b, np.int64),
+        rest0=cat(rest0, np.float64),
+        stiff=cat(stiff, np.float64),
+        w_pt=_offsets(counts["pt"]),
+        w_dyn=_offsets(counts["dyn"]),
+        dyn_pts=cat(dyn_pts, np.int64),
+        w_aspr=_offsets(counts["aspr"]),
+        aspr=cat(aspr, np.int64),
+        w_rig=_offsets(counts["rig"]),
+        rig_cells=cat(rig_cells, np.int64),
+        w_act=_offsets(counts["act"]),
+        act_springs=cat(act_springs, np.int64, (2,)),
+        act_count=cat(act_count, np.float64),
+        w_touch=_offsets(counts["touch"]),
+        touched=cat(touched, np.int64),
+        w_obj=_offsets(counts["obj"]),
+        obj_robot=np.array(obj_robot, dtype=bool),
+        obj_static=np.array(obj_static, dtype=bool),
+        obj_surf=_offsets(surf_counts),
+        surf_cells=cat(surf_cells, np.int64),
+        obj_gx=np.array(gx, dtype=np.int64),
+        obj_gy=np.array(gy, dtype=np.int64),
+        obj_h=np.array(oh, dtype=np.int64),
+        obj_w=np.array(ow, dtype=np.int64),
+        obj_lut=_offsets(lut_counts),
+        lut=cat(luts, np.int64),
+        cell_corners=cat(corners, np.int64, (4,)),
+        cell_sides=cat(sides, np.int64, (4,)),
+        cell_surface=cat(surface, bool, (4,)),
+        cell_ends=cat(ends, np.int64, (4, 2)),
+        cell_rc=cat(rc, np.int64, (2,)),
+        cell_static=cat(cstatic, bool),
+    )
+
+
+def new_state(models: Sequence[WorldModel], topo: Topology) -> State:
+    """Initial state of a packed batch: every world at its snapshot 0."""
+    pos = np.ascontiguousarray(np.concatenate([m.pos0 for m in models]))
+    P, _S, N = pos.shape[0], topo.rest0.shape[0], topo.cell_corners.shape[0]
+
+    def z(*shape):
+        return np.zeros(shape, dtype=np.float64)
+
+    return State(
+        pos=pos.copy(),
+        vel=z(P, 2),
+        pos_last=pos.copy(),
+        u=z(P, 2),
+        goal=topo.rest0.copy(),
+        rest=topo.rest0.copy(),
+        coll=z(P, 2),
+        xs=pos.copy(),  # static points keep their stage position = position
+        vs=z(P, 2),
+        force=z(P, 2),
+        inc_x=z(P, 2),
+        inc_v=z(P, 2),
+        delta=z(P, 2),
+        boxes=z(N, 4),
+        init_pos=pos.copy(),
+        snap_pos=pos.copy(),
+        snap_vel=z(P, 2),
+        prev_pos=pos.copy(),
+        prev_vel=z(P, 2),
+        steps=np.zeros(len(models), dtype=np.int64),
+    )

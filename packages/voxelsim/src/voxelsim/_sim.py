@@ -1,0 +1,158 @@
+"""The public simulator: many independent worlds, one batched step call."""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+
+import numpy as np
+from numpy.typing import ArrayLike
+
+from voxelsim import _kernels
+from voxelsim._build import WorldModel, WorldObject, build_world
+from voxelsim._pack import new_state, pack
+
+_WHICH = ("current", "previous", "initial")
+
+
+class Simulator:
+    """B independent worlds (different bodies and tasks allowed) stepped together.
+
+    Args:
+        worlds: Each entry is a :class:`WorldModel` or a sequence of :class:`WorldObject`.
+
+    One :meth:`step` advances every world by one env step (30 RK4 substeps of 1e-4 s) in a
+    single numba call; observations read snapshots (current, previous, initial step).
+    """
+
+    def __init__(self, worlds: Sequence[WorldModel | Sequence[WorldObject]]) -> None:
+        models = [w if isinstance(w, WorldModel) else build_world(w) for w in worlds]
+        if not models:
+            raise ValueError("a Simulator needs at least one world")
+        self.models: tuple[WorldModel, ...] = tuple(models)
+        self._topo = pack(models)
+        self._state = new_state(models, self._topo)
+        self.n_actuators = np.array([m.n_actuators for m in models], dtype=np.int64)
+        self._unstable = np.zeros(len(models), dtype=bool)
+        self._all = np.ones(len(models), dtype=bool)
+        self._pt0 = self._topo.w_pt[:-1]
+
+    @property
+    def n_worlds(self) -> int:
+        return len(self.models)
+
+    @property
+    def max_actuators(self) -> int:
+        return int(self.n_actuators.max(initial=0))
+
+    @property
+    def steps(self) -> np.ndarray:
+        """Step counter of each world since its last reset, shape ``(B,)``."""
+        return self._state.steps.copy()
+
+    def step(self, actions: ArrayLike, active: ArrayLike | None = None) -> np.ndarray:
+        """Advance the worlds by one env step.
+
+        Args:
+            actions: ``(B, max_actuators)`` target length fractions, one per actuator cell in
+                row-major order (robots in load order); entries past a world's actuator count
+                are ignored. Values are clipped to [0.6, 1.6]; float64 reaches the engine as is.
+            active: Optional ``(B,)`` bool mask; worlds not active are left untouched.
+
+        Returns:
+            ``(B,)`` bool: the world's step was unstable (spec 5.6); its snapshot and step
+            counter did not advance, and the caller should reset it.
+
+        Raises:
+            ValueError: wrong shape, or a non-finite action for an existing actuator.
+        """
+        act = np.asarray(actions, dtype=np.float64)
+        expected = (self.n_worlds, self.max_actuators)
+        if act.shape != expected:
+            raise ValueError(
+                f"actions must have shape {expected} (worlds, max actuators), got {act.shape}"
+            )
+        used = np.arange(self.max_actuators)[None, :] < self.n_actuators[:, None]
+        if not np.isfinite(act[used]).all():
+            w, i = np.argwhere(used & ~np.isfinite(act))[0]
+            raise ValueError(
+                f"actions must be finite, got {act[w, i]} for world {w}, actuator {i}"
+            )
+        mask = self._all if active is None else self._mask(active, "active")
+        _kernels.step_batch(
+            self._topo, self._state, np.ascontiguousarray(act), mask, self._unstable
+        )
+        return self._unstable.copy()
+
+    def reset(self, mask: ArrayLike | None = None) -> None:
+        """Restore the worlds in ``mask`` (default: all) to their initial state."""
+        m = self._all if mask is None else self._mask(mask, "mask")
+        _kernels.reset_worlds(self._topo, self._state, m)
+
+    def _mask(self, mask: ArrayLike, name: str) -> np.ndarray:
+        arr = np.asarray(mask)
+        if arr.shape != (self.n_worlds,) or arr.dtype != bool:
+            raise ValueError(
+                f"{name} must be a bool array of shape ({self.n_worlds},), "
+                f"got {arr.dtype} {arr.shape}"
+            )
+        return np.ascontiguousarray(arr)
+
+    # -- state access (spec 6): snapshots, not the live state
+    def _range(self, world: int, name: str | None) -> slice:
+        if not 0 <= world < self.n_worlds:
+            raise IndexError(f"world {world} out of range 0..{self.n_worlds - 1}")
+        off = int(self._pt0[world])
+        model = self.models[world]
+        if name is None:
+            return slice(off, off + model.n_points)
+        info = model.object(name)
+        return slice(off + info.points.start, off + info.points.stop)
+
+    def _pick(self, which: str, pos: bool) -> np.ndarray:
+        st = self._state
+        if which == "current":
+            return st.snap_pos if pos else st.snap_vel
+        if which == "previous":
+            return st.prev_pos if pos else st.prev_vel
+        if which == "initial":
+            return st.init_pos if pos else np.zeros_like(st.init_pos)
+        raise ValueError(f"which must be one of {_WHICH}, got {which!r}")
+
+    def positions(self, world: int, name: str | None = None, which: str = "current") -> np.ndarray:
+        """Point positions ``(n, 2)`` of object ``name`` (all points if None) at a snapshot."""
+        return self._pick(which, True)[self._range(world, name)].copy()
+
+    def velocities(
+        self, world: int, name: str | None = None, which: str = "current"
+    ) -> np.ndarray:
+        """Integrated (RK4) point velocities ``(n, 2)`` at a snapshot."""
+        return self._pick(which, False)[self._range(world, name)].copy()
+
+    def com(self, world: int, name: str, which: str = "current") -> np.ndarray:
+        """Centre of mass ``(2,)`` of an object: the plain mean of its points (unit masses)."""
+        return self._pick(which, True)[self._range(world, name)].mean(axis=0)
+
+    def com_velocity(self, world: int, name: str, which: str = "current") -> np.ndarray:
+        """Mean integrated velocity ``(2,)`` of an object's points."""
+        return self._pick(which, False)[self._range(world, name)].mean(axis=0)
+
+    def orientation(self, world: int, name: str) -> float:
+        """Rotation of an object since step 0 in [0, 2 pi], counter-clockwise (spec 6)."""
+        return orientation(self.positions(world, name), self.positions(world, name, "initial"))
+
+
+def orientation(points: np.ndarray, initial: np.ndarray) -> float:
+    """EvoGym's orientation of ``points`` relative to ``initial`` (spec 6, quirks included)."""
+    P = points - points.mean(axis=0)
+    Q = initial - initial.mean(axis=0)
+    m = np.sqrt((P * P).sum(axis=1))
+    q = np.sqrt((Q * Q).sum(axis=1))
+    ph = np.divide(P, m[:, None], out=P.copy(), where=m[:, None] > 0)
+    qh = np.divide(Q, q[:, None], out=Q.copy(), where=q[:, None] > 0)
+    dot = (ph * qh).sum(axis=1)
+    dot = np.where(m * q < 1e-7, 0.99999, dot)
+    dot = np.where(dot > 1, 0.99999, np.where(dot < -1, -0.99999, dot))
+    theta = float((np.arccos(dot) * q).sum() / q.sum())
+    if (ph[:, 0] * qh[:, 1] - ph[:, 1] * qh[:, 0]).sum() > 0:
+        theta = 2 * 3.1415926 - theta
+    return theta

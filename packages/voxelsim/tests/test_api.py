@@ -1,0 +1,60 @@
+"""The Simulator API: shapes, validation, state access."""
+
+import numpy as np
+import pytest
+from strategies import random_body
+
+import voxelsim as vs
+
+
+@pytest.fixture
+def sim():
+    return vs.Simulator([vs.worlds.carrier(random_body(1)), vs.worlds.walker(random_body(2))])
+
+
+def test_action_shape_and_finiteness_are_checked(sim):
+    n = sim.max_actuators
+    with pytest.raises(ValueError, match=rf"actions must have shape \(2, {n}\)"):
+        sim.step(np.ones((2, n + 1)))
+    bad = np.ones((2, n))
+    bad[1, 0] = np.nan
+    with pytest.raises(ValueError, match="finite, got nan for world 1, actuator 0"):
+        sim.step(bad)
+    pad = np.ones((2, n))
+    pad[1, sim.n_actuators[1] :] = np.nan  # padding beyond a world's actuators is ignored
+    assert sim.step(pad).shape == (2,)
+    with pytest.raises(ValueError, match="bool array of shape"):
+        sim.step(np.ones((2, n)), active=[1, 0])
+
+
+def test_snapshots(sim):
+    n = sim.max_actuators
+    start = sim.com(0, "robot")
+    sim.step(np.ones((2, n)))
+    sim.step(np.ones((2, n)))
+    assert sim.steps.tolist() == [2, 2]
+    np.testing.assert_array_equal(sim.com(0, "robot", "initial"), start)
+    assert sim.positions(0, "package").shape == (12, 2)
+    assert sim.velocities(1).shape == (sim.models[1].n_points, 2)
+    assert not np.array_equal(sim.positions(0, which="previous"), sim.positions(0))
+    with pytest.raises(KeyError, match="no object named 'box'"):
+        sim.com(0, "box")
+    with pytest.raises(ValueError, match="which must be"):
+        sim.positions(0, which="later")
+    with pytest.raises(IndexError):
+        sim.positions(5)
+
+
+def test_orientation_at_reset_is_the_small_evogym_quirk():
+    body = np.array(
+        [[1, 1, 2, 2, 1], [4, 3, 3, 4, 2], [3, 0, 1, 0, 3], [4, 0, 2, 0, 4], [3, 0, 0, 0, 3]]
+    )
+    sim = vs.Simulator([vs.worlds.bridge_walker(body)])
+    theta = sim.orientation(0, "robot")
+    assert 0.0 <= theta < 1e-2  # EvoGym reports ~5.35e-4 for body B (spec 12)
+
+
+def test_orientation_of_a_rotated_body():
+    pts = np.random.default_rng(0).normal(size=(10, 2))
+    rot = np.array([[0.0, -1.0], [1.0, 0.0]])  # +90 degrees, counter-clockwise
+    assert vs.orientation(pts @ rot.T, pts) == pytest.approx(np.pi / 2, abs=1e-6)

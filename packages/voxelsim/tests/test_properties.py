@@ -1,0 +1,148 @@
+"""Physics sanity properties of the engine (issue 3)."""
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+from strategies import actions, random_body, seeds
+
+import voxelsim as vs
+from voxelsim import constants as K
+
+TASKS = sorted(vs.worlds.TASK_WORLDS)
+
+
+def episode(sim, acts):
+    """Run ``acts`` (steps, B, n) resetting unstable worlds; yield snapshots."""
+    for a in acts:
+        unstable = sim.step(a)
+        if unstable.any():
+            sim.reset(unstable)
+        yield unstable
+
+
+@settings(max_examples=6)
+@given(seed=seeds)
+def test_no_nan_over_full_episodes_with_random_bodies_and_actions(seed):
+    bodies = [random_body(seed + i) for i in range(4)]
+    sim = vs.Simulator([vs.worlds.TASK_WORLDS[t](b) for t, b in zip(TASKS, bodies, strict=True)])
+    acts = np.random.default_rng(seed).uniform(0.6, 1.6, (500, 4, sim.max_actuators))
+    for _ in episode(sim, acts):
+        for w in range(sim.n_worlds):
+            assert np.isfinite(sim.positions(w)).all()
+            assert np.isfinite(sim.velocities(w)).all()
+
+
+@settings(max_examples=5)
+@given(seed=seeds, task=st.sampled_from(TASKS))
+def test_identical_inputs_give_bit_identical_outputs(seed, task):
+    body = random_body(seed)
+    runs = []
+    for _ in range(2):
+        sim = vs.Simulator([vs.worlds.TASK_WORLDS[task](body)])
+        for a in actions(seed, 40, sim.max_actuators):
+            sim.step(a[None])
+        runs.append((sim.positions(0), sim.velocities(0)))
+    np.testing.assert_array_equal(runs[0][0], runs[1][0])
+    np.testing.assert_array_equal(runs[0][1], runs[1][1])
+
+
+@settings(max_examples=5)
+@given(seed=seeds)
+def test_batched_equals_one_by_one(seed):
+    rng = np.random.default_rng(seed)
+    worlds = [
+        vs.worlds.TASK_WORLDS[TASKS[rng.integers(4)]](random_body(seed + i)) for i in range(5)
+    ]
+    batch = vs.Simulator(worlds)
+    singles = [vs.Simulator([w]) for w in worlds]
+    acts = rng.uniform(0.6, 1.6, (30, 5, batch.max_actuators))
+    for a in acts:
+        ub = batch.step(a)
+        for i, s in enumerate(singles):
+            assert s.step(a[i : i + 1, : s.max_actuators])[0] == ub[i]
+    for i, s in enumerate(singles):
+        np.testing.assert_array_equal(batch.positions(i), s.positions(0))
+        np.testing.assert_array_equal(batch.velocities(i), s.velocities(0))
+
+
+def test_free_fall_matches_gravity_with_drag():
+    body = random_body(3)
+    sim = vs.Simulator([[vs.WorldObject("robot", body, 0, 200)]])
+    y0 = sim.com(0, "robot")[1]
+    c, g = K.DRAG, K.GRAVITY
+    for step in range(1, 21):
+        sim.step(np.ones((1, sim.max_actuators)))
+        t = step * K.SUBSTEPS * K.DT
+        y = y0 - (g / c) * t + (g / c**2) * (1 - np.exp(-c * t))
+        v = -(g / c) * (1 - np.exp(-c * t))
+        assert sim.com(0, "robot")[1] == pytest.approx(y, abs=1e-10)
+        assert sim.com_velocity(0, "robot")[1] == pytest.approx(v, abs=1e-8)
+
+
+@pytest.mark.parametrize("seed", range(4))
+def test_body_at_rest_with_neutral_actions_stays_put(seed):
+    rng = np.random.default_rng(seed)  # a full rectangle of materials: statically stable
+    body = rng.integers(1, 5, size=(rng.integers(2, 6), rng.integers(2, 6)))
+    body[0, 0] = K.H_ACT
+    sim = vs.Simulator([vs.worlds.walker(body)])
+    start = sim.com(0, "robot")
+    for _ in range(100):
+        sim.step(np.ones((1, sim.max_actuators)))
+    # contact jitter makes EvoGym itself drift ~0.01 in 100 steps (spec 10); nothing more
+    drift = sim.com(0, "robot") - start
+    assert abs(drift[0]) < 0.015
+    assert abs(drift[1]) < 0.005
+
+
+def rigid_side_ratios(sim, name):
+    model = sim.models[0]
+    cells = np.arange(model.object(name).cells.start, model.object(name).cells.stop)
+    sides = np.unique(model.cell_sides[cells[model.cell_material[cells] == K.RIGID]])
+    a, b = model.spring_ab[sides, 0], model.spring_ab[sides, 1]
+    p = sim.positions(0)
+    return np.linalg.norm(p[a] - p[b], axis=1) / K.SIDE_REST
+
+
+@pytest.mark.parametrize("height", [0, 1, 10])
+def test_rigid_block_keeps_its_side_lengths(height):
+    # Projection pass B halves a violation of the +-3 % rigid bound once per substep, so the
+    # bound holds for gentle loads and is exceeded by at most the residual of one half-step
+    # under impacts or strong actuation (measured: 3.8 % after a 1-unit drop, 4.1 % with a
+    # randomly driven actuator inside a rigid block). EvoGym behaves the same.
+    sim = vs.Simulator(
+        [
+            [
+                vs.WorldObject("block", np.full((3, 3), K.RIGID), 1, 1 + height),
+                vs.worlds.flat_ground(),
+            ]
+        ]
+    )
+    for _ in range(300):
+        sim.step(np.zeros((1, 0)))
+        ratio = rigid_side_ratios(sim, "block")
+        slack = 1e-3 if height <= 1 else 0.02
+        assert ratio.min() > K.RIGID_LO - slack
+        assert ratio.max() < K.RIGID_HI + slack
+
+
+def test_driven_rigid_block_stays_near_the_rigid_bound():
+    body = np.full((3, 3), K.RIGID)
+    body[1, 1] = K.H_ACT
+    sim = vs.Simulator([vs.worlds.walker(body)])
+    for act in np.random.default_rng(0).uniform(0.6, 1.6, (300, 1, 1)):
+        sim.step(act)
+        ratio = rigid_side_ratios(sim, "robot")
+        assert ratio.min() > K.RIGID_LO - 0.02
+        assert ratio.max() < K.RIGID_HI + 0.02
+
+
+def test_reset_restores_the_initial_state():
+    sim = vs.Simulator([vs.worlds.carrier(random_body(5)), vs.worlds.walker(random_body(6))])
+    first = [sim.positions(w) for w in range(2)]
+    for a in actions(1, 10, sim.max_actuators):
+        sim.step(np.stack([a, a]))
+    sim.reset(np.array([True, False]))
+    np.testing.assert_array_equal(sim.positions(0), first[0])
+    assert sim.steps.tolist() == [0, 10]
+    assert not np.array_equal(sim.positions(1), first[1])
