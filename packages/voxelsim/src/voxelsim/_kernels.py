@@ -3,6 +3,11 @@
 Each world is stepped by scalar code in exactly the spec's operation order (no fastmath), so a
 world's arithmetic is the same whether it is stepped alone or in a batch; ``step_batch`` runs
 the worlds of a batch in a ``prange`` loop. Python never enters the per-substep path.
+
+Performance rules followed here: arrays are taken out of the batch tuples once per env step
+(reading a field of a large tuple inside a loop costs reference-count traffic on every
+iteration), and the helpers of the per-substep path are inlined at the numba IR level
+(``jit_inline``) and take explicit arrays or small tuples of them.
 """
 
 from __future__ import annotations
@@ -15,7 +20,11 @@ import numpy as np
 from voxelsim import constants as K
 from voxelsim._jit import jit, jit_parallel
 
+PAIR_MARGIN = 0.04  # Verlet-list margin (simulator units) of the dynamic broad phase
 _SIDES_AT = np.array([[0, 3], [0, 1], [2, 3], [2, 1]], dtype=np.int64)  # TL, TR, BL, BR
+
+
+# ---------------------------------------------------------------- geometry helpers
 
 
 @jit
@@ -42,17 +51,37 @@ def _overlap(boxes, a, b):
 
 
 @jit
-def _inside(pos, ref_corners, px, py):
-    """Point-in-cell test of spec 5.3 (two triangles, boundaries inside)."""
-    tlx, tly = pos[ref_corners[0], 0] - px, pos[ref_corners[0], 1] - py
-    trx, try_ = pos[ref_corners[1], 0] - px, pos[ref_corners[1], 1] - py
-    blx, bly = pos[ref_corners[2], 0] - px, pos[ref_corners[2], 1] - py
-    brx, bry = pos[ref_corners[3], 0] - px, pos[ref_corners[3], 1] - py
+def _near(boxes, a, b, m):
+    """Boxes of cells ``a`` and ``b`` are within ``m`` of each other in both axes."""
+    return not (
+        boxes[a, 1] + m < boxes[b, 0]
+        or boxes[b, 1] + m < boxes[a, 0]
+        or boxes[a, 3] + m < boxes[b, 2]
+        or boxes[b, 3] + m < boxes[a, 2]
+    )
+
+
+@jit
+def _inside(px, py, tlx, tly, trx, try_, blx, bly, brx, bry, x0, x1, y0, y1):
+    """Point-in-cell test of spec 5.3 (two triangles, boundaries inside).
+
+    ``c = cross(BR, TL) == 0`` passes the first triangle test whatever ``a`` and ``b`` are (an
+    EvoGym quirk kept on purpose), so it is decided first; otherwise the point lies in one of
+    the closed triangles only if it lies in the cell's closed bounding box ``[x0, x1] x [y0,
+    y1]``, which rejects most points with four comparisons before the other cross products.
+    """
+    tlx, tly, brx, bry = tlx - px, tly - py, brx - px, bry - py
+    c = brx * tly - bry * tlx
+    if c == 0.0:
+        return True
+    if px < x0 or px > x1 or py < y0 or py > y1:
+        return False
+    trx, try_ = trx - px, try_ - py
     a = tlx * try_ - tly * trx
     b = trx * bry - try_ * brx
-    c = brx * tly - bry * tlx
     if c * a >= 0.0 and c * b >= 0.0:
         return True
+    blx, bly = blx - px, bly - py
     d = tlx * bly - tly * blx
     e = blx * bry - bly * brx
     return c * d >= 0.0 and c * e >= 0.0
@@ -72,29 +101,37 @@ def _intersects(pos, p1, p2, q1, q2):
     return 0.0 <= t <= 1.0 and 0.0 <= s <= 1.0
 
 
+# ---------------------------------------------------------------- contact (spec 5)
+
+
 @jit
-def _resolve(topo, st, main, ref):
-    """Contact response of the corners of ``main`` inside ``ref`` (spec 5.2, 5.4)."""
-    pos, u, coll = st.pos, st.u, st.coll
-    rc = topo.cell_corners[ref]
+def _resolve(cx, main, ref):
+    """Contact response of the corners of ``main`` inside ``ref`` (spec 5.2, 5.4).
+
+    ``cx = (pos, u, coll, boxes, corners, surface, ends, static)``.
+    """
+    pos, u, coll, boxes, corners, surface, ends, _ = cx
+    r0, r1, r2, r3 = corners[ref, 0], corners[ref, 1], corners[ref, 2], corners[ref, 3]
+    tlx, tly, trx, try_ = pos[r0, 0], pos[r0, 1], pos[r1, 0], pos[r1, 1]
+    blx, bly, brx, bry = pos[r2, 0], pos[r2, 1], pos[r3, 0], pos[r3, 1]
+    x0, x1, y0, y1 = boxes[ref, 0], boxes[ref, 1], boxes[ref, 2], boxes[ref, 3]
     for corner in range(4):
-        p = topo.cell_corners[main, corner]
-        if p == rc[0] or p == rc[1] or p == rc[2] or p == rc[3]:
+        p = corners[main, corner]
+        if p == r0 or p == r1 or p == r2 or p == r3:  # noqa: SIM109 (scalar compares in numba)
             continue
         px, py = pos[p, 0], pos[p, 1]
-        if not _inside(pos, rc, px, py):
+        if not _inside(px, py, tlx, tly, trx, try_, blx, bly, brx, bry, x0, x1, y0, y1):
             continue
         best = -1
         best_dist = 0.0
         for side in range(4):
-            if not topo.cell_surface[ref, side]:
+            if not surface[ref, side]:
                 continue
-            qa, qb = topo.cell_ends[ref, side, 0], topo.cell_ends[ref, side, 1]
+            qa, qb = ends[ref, side, 0], ends[ref, side, 1]
             hit = False
             for k in range(2):
                 ms = _SIDES_AT[corner, k]
-                pa, pb = topo.cell_ends[main, ms, 0], topo.cell_ends[main, ms, 1]
-                hit = hit or _intersects(pos, pa, pb, qa, qb)
+                hit = hit or _intersects(pos, ends[main, ms, 0], ends[main, ms, 1], qa, qb)
             if not hit:
                 continue
             ex, ey = pos[qb, 0] - pos[qa, 0], pos[qb, 1] - pos[qa, 1]
@@ -108,7 +145,7 @@ def _resolve(topo, st, main, ref):
                 best_dist = dist
         if best < 0:
             continue
-        qa, qb = topo.cell_ends[ref, best, 0], topo.cell_ends[ref, best, 1]
+        qa, qb = ends[ref, best, 0], ends[ref, best, 1]
         ex, ey = pos[qb, 0] - pos[qa, 0], pos[qb, 1] - pos[qa, 1]
         nx, ny = -ey, ex
         nn = math.sqrt(nx * nx + ny * ny)
@@ -142,17 +179,19 @@ def _resolve(topo, st, main, ref):
 
 
 @jit
-def _pair(topo, st, a, b):
-    if topo.cell_static[a] and topo.cell_static[b]:
+def _pair(cx, a, b):
+    """resolve(A, B) then resolve(B, A) (spec 5.1), unless no point of either can move."""
+    static = cx[7]
+    if static[a] and static[b]:
         return
-    _resolve(topo, st, a, b)
-    _resolve(topo, st, b, a)
+    _resolve(cx, a, b)
+    _resolve(cx, b, a)
 
 
 @jit
-def _lut_range(topo, o, x0, x1, y0, y1):
+def _lut_range(ox, o, x0, x1, y0, y1):
     """Rows (top first) and columns of static object ``o`` whose cells may touch a box."""
-    gx, gy, h, w = topo.obj_gx[o], topo.obj_gy[o], topo.obj_h[o], topo.obj_w[o]
+    gx, gy, h, w = ox[4][o], ox[5][o], ox[6][o], ox[7][o]
     if not (math.isfinite(x0) and math.isfinite(x1) and math.isfinite(y0) and math.isfinite(y1)):
         return 0, -1, 0, -1
     c0 = max(math.floor(x0 / K.CELL) - gx - 1, 0)
@@ -163,109 +202,154 @@ def _lut_range(topo, o, x0, x1, y0, y1):
 
 
 @jit
-def _static_pairs(topo, st, s_obj, d_obj, static_first):
-    """Pairs of a static object and a dynamic one, in canonical (outer, inner) order."""
-    boxes = st.boxes
-    d0, d1 = topo.obj_surf[d_obj], topo.obj_surf[d_obj + 1]
+def _static_pairs(cx, ox, s_obj, d_obj, static_first):
+    """Pairs of a static object and a dynamic one, in canonical (outer, inner) order.
+
+    ``ox = (obj_surf, surf_cells, lut, obj_lut, obj_gx, obj_gy, obj_h, obj_w)``: the cells of
+    a static object are looked up through its grid instead of scanned.
+    """
+    boxes = cx[3]
+    obj_surf, surf_cells, lut, obj_lut = ox[0], ox[1], ox[2], ox[3]
+    d0, d1 = obj_surf[d_obj], obj_surf[d_obj + 1]
     if d1 == d0:
         return
-    w = topo.obj_w[s_obj]
-    lut0 = topo.obj_lut[s_obj]
+    w = ox[7][s_obj]
+    lut0 = obj_lut[s_obj]
     if static_first:
         x0, x1, y0, y1 = np.inf, -np.inf, np.inf, -np.inf
         for i in range(d0, d1):
-            c = topo.surf_cells[i]
+            c = surf_cells[i]
             x0 = min(x0, boxes[c, 0])
             x1 = max(x1, boxes[c, 1])
             y0 = min(y0, boxes[c, 2])
             y1 = max(y1, boxes[c, 3])
-        r0, r1, c0, c1 = _lut_range(topo, s_obj, x0, x1, y0, y1)
+        r0, r1, c0, c1 = _lut_range(ox, s_obj, x0, x1, y0, y1)
         for r in range(r0, r1 + 1):
             for cc in range(c0, c1 + 1):
-                a = topo.lut[lut0 + r * w + cc]
+                a = lut[lut0 + r * w + cc]
                 if a < 0:
                     continue
                 for i in range(d0, d1):
-                    b = topo.surf_cells[i]
+                    b = surf_cells[i]
                     if _overlap(boxes, a, b):
-                        _pair(topo, st, a, b)
+                        _pair(cx, a, b)
     else:
         for i in range(d0, d1):
-            a = topo.surf_cells[i]
+            a = surf_cells[i]
             r0, r1, c0, c1 = _lut_range(
-                topo, s_obj, boxes[a, 0], boxes[a, 1], boxes[a, 2], boxes[a, 3]
+                ox, s_obj, boxes[a, 0], boxes[a, 1], boxes[a, 2], boxes[a, 3]
             )
             for r in range(r0, r1 + 1):
                 for cc in range(c0, c1 + 1):
-                    b = topo.lut[lut0 + r * w + cc]
+                    b = lut[lut0 + r * w + cc]
                     if b >= 0 and _overlap(boxes, a, b):
-                        _pair(topo, st, a, b)
+                        _pair(cx, a, b)
 
 
 @jit
-def _contacts(topo, st, w):
-    """Collision forces of world ``w`` (spec 5.1) and its instability verdict (spec 5.6)."""
-    for i in range(topo.w_pt[w], topo.w_pt[w + 1]):
-        st.coll[i, 0] = 0.0
-        st.coll[i, 1] = 0.0
+def _build_pairs(topo, st, w):
+    """Rebuild world ``w``'s candidate list of dynamic cell pairs (a Verlet list).
+
+    Pairs whose boxes are within ``PAIR_MARGIN`` now are stored in canonical order (object
+    pairs in load order, then row-major cells of the first object, then of the second); until
+    some dynamic point has moved by more than half the margin, every pair whose boxes overlap
+    is in the list, so the list visits exactly the pairs the brute-force loop would, in order.
+    """
+    base, cap = topo.w_pcap[w], topo.w_pcap[w + 1] - topo.w_pcap[w]
     o0, o1 = topo.w_obj[w], topo.w_obj[w + 1]
-    for o in range(o0, o1):
-        for i in range(topo.obj_surf[o], topo.obj_surf[o + 1]):
-            _cell_box(st.pos, topo.cell_corners, st.boxes, topo.surf_cells[i])
-    unstable = False
+    surf_cells, obj_surf, boxes, rc = topo.surf_cells, topo.obj_surf, st.boxes, topo.cell_rc
+    pairs, pair_count, static = st.pairs, st.pair_count, topo.cell_static
+    k, seg = 0, 0
     for oi in range(o0, o1):
-        count = 0
         for oj in range(oi, o1):
-            si, sj = topo.obj_static[oi], topo.obj_static[oj]
-            if si and sj:
+            st.pair_seg[w, seg] = k
+            seg += 1
+            if topo.obj_static[oi] or topo.obj_static[oj]:
                 continue
-            if sj:
-                _static_pairs(topo, st, oj, oi, False)
-                continue
-            if si:
-                _static_pairs(topo, st, oi, oj, True)
-                continue
-            for ia in range(topo.obj_surf[oi], topo.obj_surf[oi + 1]):
-                a = topo.surf_cells[ia]
-                for ib in range(topo.obj_surf[oj], topo.obj_surf[oj + 1]):
-                    b = topo.surf_cells[ib]
-                    if a == b or not _overlap(st.boxes, a, b):
+            robot_self = oi == oj and topo.obj_robot[oi]
+            for ia in range(obj_surf[oi], obj_surf[oi + 1]):
+                a = surf_cells[ia]
+                for ib in range(obj_surf[oj], obj_surf[oj + 1]):
+                    b = surf_cells[ib]
+                    if a == b or (static[a] and static[b]) or not _near(boxes, a, b, PAIR_MARGIN):
                         continue
-                    _pair(topo, st, a, b)
-                    if oi == oj:
-                        dr = abs(topo.cell_rc[a, 0] - topo.cell_rc[b, 0])
-                        dc = abs(topo.cell_rc[a, 1] - topo.cell_rc[b, 1])
-                        if dr > 1 or dc > 1:
-                            count += 1
-        if topo.obj_robot[oi] and count > topo.obj_surf[oi + 1] - topo.obj_surf[oi]:
-            unstable = True
-    return unstable
-
-
-@jit
-def _forces(topo, st, w, xs, vs, out):
-    """F(x, v) of spec 3.2 on the dynamic points of world ``w``, written to ``out``."""
+                    if k < cap:
+                        pairs[base + k, 0] = a
+                        pairs[base + k, 1] = b
+                        far = abs(rc[a, 0] - rc[b, 0]) > 1 or abs(rc[a, 1] - rc[b, 1]) > 1
+                        pair_count[base + k] = robot_self and far
+                    k += 1
+    st.pair_seg[w, seg] = k
+    st.overflow[w] = k > cap
+    st.list_ok[w] = True
     for i in range(topo.w_dyn[w], topo.w_dyn[w + 1]):
         p = topo.dyn_pts[i]
+        st.ref_pos[p, 0] = st.pos[p, 0]
+        st.ref_pos[p, 1] = st.pos[p, 1]
+
+
+@jit
+def _brute_pairs(cx, ox, rc, oi, oj):
+    """All overlapping surface-cell pairs of two dynamic objects; returns the robot count."""
+    boxes, obj_surf, surf_cells = cx[3], ox[0], ox[1]
+    count = 0
+    for ia in range(obj_surf[oi], obj_surf[oi + 1]):
+        a = surf_cells[ia]
+        for ib in range(obj_surf[oj], obj_surf[oj + 1]):
+            b = surf_cells[ib]
+            if a == b or not _overlap(boxes, a, b):
+                continue
+            _pair(cx, a, b)
+            if oi == oj and (abs(rc[a, 0] - rc[b, 0]) > 1 or abs(rc[a, 1] - rc[b, 1]) > 1):
+                count += 1
+    return count
+
+
+@jit
+def _listed_pairs(cx, pairs, pair_count, lo, hi):
+    """The overlapping pairs among candidate-list entries ``lo:hi``; returns the robot count."""
+    boxes = cx[3]
+    count = 0
+    for k in range(lo, hi):
+        a, b = pairs[k, 0], pairs[k, 1]
+        if _overlap(boxes, a, b):
+            _pair(cx, a, b)
+            count += pair_count[k]
+    return count
+
+
+# ---------------------------------------------------------------- dynamics (spec 3)
+
+
+@jit
+def _forces(sp, pts, xs, vs, out):
+    """F(x, v) of spec 3.2 on the dynamic points, written to ``out``.
+
+    ``sp = (a, b, k, rest)`` for the springs touching a dynamic point, in index order (a
+    spring's contribution goes to a, then to b); ``pts = (dyn, coll)``.
+    """
+    sa, sb, sk, rest = sp
+    dyn, coll = pts
+    for i in range(dyn.shape[0]):
+        p = dyn[i]
         out[p, 0] = 0.0
         out[p, 1] = 0.0
-    for i in range(topo.w_aspr[w], topo.w_aspr[w + 1]):
-        s = topo.aspr[i]
-        a, b = topo.spr_a[s], topo.spr_b[s]
+    for i in range(sa.shape[0]):
+        a, b = sa[i], sb[i]
         dx, dy = xs[a, 0] - xs[b, 0], xs[a, 1] - xs[b, 1]
         d = math.sqrt(dx * dx + dy * dy)
-        f = (d - st.rest[s]) * topo.stiff[s] / d
+        f = (d - rest[i]) * sk[i] / d
         out[a, 0] -= f * dx
         out[a, 1] -= f * dy
         out[b, 0] += f * dx
         out[b, 1] += f * dy
-    for i in range(topo.w_dyn[w], topo.w_dyn[w + 1]):
-        p = topo.dyn_pts[i]
+    for i in range(dyn.shape[0]):
+        p = dyn[i]
         fx = out[p, 0] + (-K.DRAG) * vs[p, 0]
         fy = out[p, 1] + (-K.DRAG) * vs[p, 1]
         fy = fy - K.GRAVITY * K.MASS
-        fx = fx + st.coll[p, 0]
-        fy = fy + st.coll[p, 1]
+        fx = fx + coll[p, 0]
+        fy = fy + coll[p, 1]
         y = xs[p, 1]
         if y < 0.0:
             N = -K.K_PLANE * y
@@ -276,19 +360,25 @@ def _forces(topo, st, w, xs, vs, out):
 
 
 @jit
-def _rk4(topo, st, w):
-    """Classic RK4 over (x, v) with rest lengths and collision forces held (spec 3.2 step 3)."""
+def _rk4(sp, pts, fixed, live, scratch):
+    """Classic RK4 over (x, v) with rest lengths and collision forces held (spec 3.2 step 3).
+
+    Fixed points are integrated inside the stages like any other; only the final increment
+    of their x and v is dropped (spec 3.2), which is what lets a fixed anchor move within a
+    substep and pull on the free points it shares springs with.
+    """
     dt = K.DT
-    pos, vel, xs, vs, F, ix, iv = st.pos, st.vel, st.xs, st.vs, st.force, st.inc_x, st.inc_v
-    d0, d1 = topo.w_dyn[w], topo.w_dyn[w + 1]
-    for i in range(d0, d1):  # stage 1 at s = (x, v)
-        p = topo.dyn_pts[i]
+    dyn = pts[0]
+    pos, vel = live
+    xs, vs, F, ix, iv = scratch
+    for i in range(dyn.shape[0]):  # stage 1 at s = (x, v)
+        p = dyn[i]
         xs[p, 0], xs[p, 1] = pos[p, 0], pos[p, 1]
         vs[p, 0], vs[p, 1] = vel[p, 0], vel[p, 1]
     for stage in range(4):
-        _forces(topo, st, w, xs, vs, F)
-        for i in range(d0, d1):
-            p = topo.dyn_pts[i]
+        _forces(sp, pts, xs, vs, F)
+        for i in range(dyn.shape[0]):
+            p = dyn[i]
             for k in range(2):
                 kx = dt * vs[p, k]
                 kv = dt * (F[p, k] / K.MASS)
@@ -307,9 +397,9 @@ def _rk4(topo, st, w):
                 elif stage == 2:
                     xs[p, k] = pos[p, k] + kx
                     vs[p, k] = vel[p, k] + kv
-    for i in range(d0, d1):
-        p = topo.dyn_pts[i]
-        if not topo.fixed[p]:
+    for i in range(dyn.shape[0]):
+        p = dyn[i]
+        if not fixed[p]:
             for k in range(2):
                 pos[p, k] = pos[p, k] + ix[p, k]
                 vel[p, k] = vel[p, k] + iv[p, k]
@@ -330,39 +420,41 @@ def _limit(pos, a, b, L0, hi, lo):
 
 
 @jit
-def _project(topo, st, w):
-    """Edge-length projection: pass A (simultaneous, all springs), pass B (rigid sides)."""
-    pos, delta = st.pos, st.delta
-    d0, d1 = topo.w_dyn[w], topo.w_dyn[w + 1]
-    for i in range(d0, d1):
-        p = topo.dyn_pts[i]
+def _project(sp0, dyn, fixed, pos, delta, rigid):
+    """Edge-length projection: pass A (simultaneous, all springs), pass B (rigid sides).
+
+    ``sp0 = (a, b, L0)`` of the springs touching a dynamic point; ``rigid = (cells, sides,
+    spr_a, spr_b, rest0)`` for pass B over the rigid cells in load and row-major order.
+    """
+    sa, sb, L0 = sp0
+    for i in range(dyn.shape[0]):
+        p = dyn[i]
         delta[p, 0] = 0.0
         delta[p, 1] = 0.0
     moved = False
-    for i in range(topo.w_aspr[w], topo.w_aspr[w + 1]):
-        s = topo.aspr[i]
-        a, b = topo.spr_a[s], topo.spr_b[s]
-        cx, cy, hit = _limit(pos, a, b, topo.rest0[s], K.STRETCH_HI, K.STRETCH_LO)
+    for i in range(sa.shape[0]):
+        a, b = sa[i], sb[i]
+        cx, cy, hit = _limit(pos, a, b, L0[i], K.STRETCH_HI, K.STRETCH_LO)
         if not hit:
             continue
         moved = True
-        if not topo.fixed[a]:
+        if not fixed[a]:
             delta[a, 0] -= K.STRETCH_CORR * cx
             delta[a, 1] -= K.STRETCH_CORR * cy
-        if not topo.fixed[b]:
+        if not fixed[b]:
             delta[b, 0] += K.STRETCH_CORR * cx
             delta[b, 1] += K.STRETCH_CORR * cy
     if moved:
-        for i in range(d0, d1):
-            p = topo.dyn_pts[i]
+        for i in range(dyn.shape[0]):
+            p = dyn[i]
             pos[p, 0] = pos[p, 0] + delta[p, 0]
             pos[p, 1] = pos[p, 1] + delta[p, 1]
-    for i in range(topo.w_rig[w], topo.w_rig[w + 1]):
-        cell = topo.rig_cells[i]
+    cells, sides, spr_a, spr_b, rest0 = rigid
+    for i in range(cells.shape[0]):
         for side in range(4):
-            s = topo.cell_sides[cell, side]
-            a, b = topo.spr_a[s], topo.spr_b[s]
-            cx, cy, hit = _limit(pos, a, b, topo.rest0[s], K.RIGID_HI, K.RIGID_LO)
+            s = sides[cells[i], side]
+            a, b = spr_a[s], spr_b[s]
+            cx, cy, hit = _limit(pos, a, b, rest0[s], K.RIGID_HI, K.RIGID_LO)
             if hit:
                 pos[a, 0] -= K.RIGID_CORR * cx
                 pos[a, 1] -= K.RIGID_CORR * cy
@@ -371,54 +463,123 @@ def _project(topo, st, w):
 
 
 @jit
-def _substep(topo, st, w):
-    """One substep of spec 3.2; returns the instability verdict (spec 5.6)."""
-    unstable = _contacts(topo, st, w)
-    for i in range(topo.w_aspr[w], topo.w_aspr[w + 1]):
-        s = topo.aspr[i]
-        a, b = topo.spr_a[s], topo.spr_b[s]
-        dx, dy = st.pos[a, 0] - st.pos[b, 0], st.pos[a, 1] - st.pos[b, 1]
-        d = math.sqrt(dx * dx + dy * dy)
-        st.rest[s] = d + K.RELAX * (st.goal[s] - d)
-    _rk4(topo, st, w)
-    _project(topo, st, w)
-    for i in range(topo.w_dyn[w], topo.w_dyn[w + 1]):
-        p = topo.dyn_pts[i]
-        for k in range(2):
-            st.u[p, k] = (st.pos[p, k] - st.pos_last[p, k]) / K.DT
-            st.pos_last[p, k] = st.pos[p, k]
-    return unstable
-
-
-@jit
 def _set_action(topo, st, w, action):
     """Goal lengths from actions: L0 x mean of the actuators touching a spring (spec 4)."""
+    goal, touched, springs, rest0 = st.goal, topo.touched, topo.act_springs, topo.rest0
     for i in range(topo.w_touch[w], topo.w_touch[w + 1]):
-        st.goal[topo.touched[i]] = 0.0
+        goal[touched[i]] = 0.0
     a0 = topo.w_act[w]
     for i in range(a0, topo.w_act[w + 1]):
         act = min(max(action[i - a0], K.ACTION_MIN), K.ACTION_MAX)
-        st.goal[topo.act_springs[i, 0]] += act
-        st.goal[topo.act_springs[i, 1]] += act
+        goal[springs[i, 0]] += act
+        goal[springs[i, 1]] += act
     for i in range(topo.w_touch[w], topo.w_touch[w + 1]):
-        s = topo.touched[i]
-        st.goal[s] = topo.rest0[s] * (st.goal[s] / topo.act_count[s])
+        s = touched[i]
+        goal[s] = rest0[s] * (goal[s] / topo.act_count[s])
 
 
 @jit
 def _step_world(topo, st, w, action):
     """One env step of world ``w``; True if unstable (no snapshot, counter not advanced)."""
     _set_action(topo, st, w, action)
+    s0, s1 = topo.w_aspr[w], topo.w_aspr[w + 1]
+    d0, d1 = topo.w_dyn[w], topo.w_dyn[w + 1]
+    aspr, goal = topo.aspr[s0:s1], st.goal
+    sa, sb, sk, sL0 = (
+        topo.aspr_a[s0:s1],
+        topo.aspr_b[s0:s1],
+        topo.aspr_k[s0:s1],
+        topo.aspr_L0[s0:s1],
+    )
+    rest = st.rest[s0:s1]
+    dyn = topo.dyn_pts[d0:d1]
+    pos, vel, pos_last, u, coll, ref_pos = st.pos, st.vel, st.pos_last, st.u, st.coll, st.ref_pos
+    fixed, corners = topo.fixed, topo.cell_corners
+    sp, sp0, pts = (sa, sb, sk, rest), (sa, sb, sL0), (dyn, coll)
+    scratch = (st.xs, st.vs, st.force, st.inc_x, st.inc_v)
+    rigid = (
+        topo.rig_cells[topo.w_rig[w] : topo.w_rig[w + 1]],
+        topo.cell_sides,
+        topo.spr_a,
+        topo.spr_b,
+        topo.rest0,
+    )
+    cx = (pos, u, coll, st.boxes, corners, topo.cell_surface, topo.cell_ends, topo.cell_static)
+    ox = (
+        topo.obj_surf,
+        topo.surf_cells,
+        topo.lut,
+        topo.obj_lut,
+        topo.obj_gx,
+        topo.obj_gy,
+        topo.obj_h,
+        topo.obj_w,
+    )
+    dsurf = topo.dyn_surf[topo.w_dsurf[w] : topo.w_dsurf[w + 1]]
+    p0, p1 = topo.w_pt[w], topo.w_pt[w + 1]
+    o0, o1 = topo.w_obj[w], topo.w_obj[w + 1]
+    obj_static, obj_robot, obj_surf = topo.obj_static, topo.obj_robot, topo.obj_surf
+    base = topo.w_pcap[w]
+    boxes, pairs, pair_count, pair_seg = st.boxes, st.pairs, st.pair_count, st.pair_seg
     for _ in range(K.SUBSTEPS):
-        if _substep(topo, st, w):
+        # 1. collision forces from the current state (spec 5) and the instability verdict
+        for i in range(p0, p1):
+            coll[i, 0] = 0.0
+            coll[i, 1] = 0.0
+        for i in range(dsurf.shape[0]):
+            _cell_box(pos, corners, boxes, dsurf[i])
+        if not st.list_ok[w]:
+            _build_pairs(topo, st, w)
+        overflow = st.overflow[w]
+        unstable = False
+        seg = 0
+        for oi in range(o0, o1):
+            count = 0
+            for oj in range(oi, o1):
+                si, sj = obj_static[oi], obj_static[oj]
+                if si and sj:
+                    pass
+                elif sj:
+                    _static_pairs(cx, ox, oj, oi, False)
+                elif si:
+                    _static_pairs(cx, ox, oi, oj, True)
+                elif overflow:
+                    count += _brute_pairs(cx, ox, topo.cell_rc, oi, oj)
+                else:
+                    lo, hi = base + pair_seg[w, seg], base + pair_seg[w, seg + 1]
+                    count += _listed_pairs(cx, pairs, pair_count, lo, hi)
+                seg += 1
+            if obj_robot[oi] and count > obj_surf[oi + 1] - obj_surf[oi]:
+                unstable = True
+        # 2. rest-length relaxation of every spring that can matter
+        for i in range(sa.shape[0]):
+            a, b = sa[i], sb[i]
+            dx, dy = pos[a, 0] - pos[b, 0], pos[a, 1] - pos[b, 1]
+            d = math.sqrt(dx * dx + dy * dy)
+            rest[i] = d + K.RELAX * (goal[aspr[i]] - d)
+        # 3-4. RK4, then the edge-length projection
+        _rk4(sp, pts, fixed, (pos, vel), scratch)
+        _project(sp0, dyn, fixed, pos, st.delta, rigid)
+        # 5. true velocities; track motion for the pair list
+        moved = 0.0
+        for i in range(dyn.shape[0]):
+            p = dyn[i]
+            for k in range(2):
+                u[p, k] = (pos[p, k] - pos_last[p, k]) / K.DT
+                pos_last[p, k] = pos[p, k]
+                moved = max(moved, abs(pos[p, k] - ref_pos[p, k]))
+        if not moved <= 0.5 * PAIR_MARGIN:  # also true for NaN
+            st.list_ok[w] = False
+        # 6. instability ends the step at once (spec 3.1)
+        if unstable:
             return True
     st.steps[w] += 1
-    for p in range(topo.w_pt[w], topo.w_pt[w + 1]):
+    for p in range(p0, p1):
         for k in range(2):
             st.prev_pos[p, k] = st.snap_pos[p, k]
             st.prev_vel[p, k] = st.snap_vel[p, k]
-            st.snap_pos[p, k] = st.pos[p, k]
-            st.snap_vel[p, k] = st.vel[p, k]
+            st.snap_pos[p, k] = pos[p, k]
+            st.snap_vel[p, k] = vel[p, k]
     return False
 
 
@@ -439,6 +600,7 @@ def reset_worlds(topo, st, mask):
         if not mask[w]:
             continue
         st.steps[w] = 0
+        st.list_ok[w] = False
         for p in range(topo.w_pt[w], topo.w_pt[w + 1]):
             for k in range(2):
                 st.pos[p, k] = st.init_pos[p, k]

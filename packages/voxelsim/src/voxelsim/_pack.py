@@ -56,6 +56,13 @@ class Topology(NamedTuple):
     cell_ends: np.ndarray  # (N, 4, 2)
     cell_rc: np.ndarray  # (N, 2)
     cell_static: np.ndarray  # (N,) bool
+    w_pcap: np.ndarray  # (B+1,) offsets into the candidate-pair buffers
+    w_dsurf: np.ndarray  # (B+1,) offsets into dyn_surf
+    dyn_surf: np.ndarray  # surface cells with a dynamic corner (their boxes change)
+    aspr_a: np.ndarray  # endpoints and stiffness of the springs in ``aspr`` (same order)
+    aspr_b: np.ndarray
+    aspr_k: np.ndarray
+    aspr_L0: np.ndarray
 
 
 class State(NamedTuple):
@@ -66,7 +73,7 @@ class State(NamedTuple):
     pos_last: np.ndarray
     u: np.ndarray  # true (finite-difference) velocity
     goal: np.ndarray  # (S,)
-    rest: np.ndarray  # (S,)
+    rest: np.ndarray  # (S,) current rest lengths, in ``aspr`` order (springs touching dynamics)
     coll: np.ndarray  # (P, 2) collision forces of the substep
     xs: np.ndarray  # (P, 2) RK4 stage state and scratch
     vs: np.ndarray
@@ -81,6 +88,12 @@ class State(NamedTuple):
     prev_pos: np.ndarray  # snapshot of the previous step
     prev_vel: np.ndarray
     steps: np.ndarray  # (B,) step counter
+    ref_pos: np.ndarray  # (P, 2) positions when the pair list was built
+    pairs: np.ndarray  # (cap, 2) candidate dynamic cell pairs, canonical order
+    pair_count: np.ndarray  # (cap,) 1 if the pair counts for the instability check
+    pair_seg: np.ndarray  # (B, n_object_pairs + 1) list segment of each object pair
+    list_ok: np.ndarray  # (B,) the pair list is valid
+    overflow: np.ndarray  # (B,) the list overflowed: brute force until the next rebuild
 
 
 def _offsets(counts: Sequence[int]) -> np.ndarray:
@@ -95,7 +108,7 @@ def pack(models: Sequence[WorldModel]) -> Topology:
     corners, sides, surface, ends, rc, cstatic = [], [], [], [], [], []
     n_pt = n_sp = n_cell = 0
     counts = {k: [] for k in ("pt", "dyn", "aspr", "rig", "act", "obj", "touch")}
-    surf_counts, lut_counts = [], []
+    surf_counts, lut_counts, pair_caps, dyn_surf, dsurf_counts = [], [], [], [], []
     for m in models:
         P, S = m.n_points, m.n_springs
         a, b = m.spring_ab[:, 0], m.spring_ab[:, 1]
@@ -142,6 +155,17 @@ def pack(models: Sequence[WorldModel]) -> Topology:
             else:
                 lut_counts.append(0)
             del oi
+        n_surf = [int(m.cell_surface[i.cells].any(axis=1).sum()) for i in m.objects]
+        dyn_obj = [not obj_static[-len(m.objects) + k] for k in range(len(m.objects))]
+        cap = 0
+        for i in range(len(n_surf)):
+            for j in range(i, len(n_surf)):
+                if dyn_obj[i] and dyn_obj[j]:
+                    cap += min(n_surf[i] * n_surf[j], 32 * (n_surf[i] + n_surf[j]))
+        pair_caps.append(cap)
+        moving = np.flatnonzero(m.cell_surface.any(axis=1) & ~c_static)
+        dyn_surf.append(moving + n_cell)
+        dsurf_counts.append(moving.size)
         corners.append(m.cell_corners + n_pt)
         sides.append(m.cell_sides + n_sp)
         surface.append(m.cell_surface)
@@ -204,13 +228,32 @@ def pack(models: Sequence[WorldModel]) -> Topology:
         cell_ends=cat(ends, np.int64, (4, 2)),
         cell_rc=cat(rc, np.int64, (2,)),
         cell_static=cat(cstatic, bool),
+        w_pcap=_offsets(pair_caps),
+        w_dsurf=_offsets(dsurf_counts),
+        dyn_surf=cat(dyn_surf, np.int64),
+        aspr_a=np.ascontiguousarray(cat(spr_a, np.int64)[cat(aspr, np.int64)]),
+        aspr_b=np.ascontiguousarray(cat(spr_b, np.int64)[cat(aspr, np.int64)]),
+        aspr_k=np.ascontiguousarray(cat(stiff, np.float64)[cat(aspr, np.int64)]),
+        aspr_L0=np.ascontiguousarray(cat(rest0, np.float64)[cat(aspr, np.int64)]),
     )
+
+
+def _initial_boxes(pos: np.ndarray, corners: np.ndarray) -> np.ndarray:
+    """x0, x1, y0, y1 of every cell; cells whose points never move keep these forever."""
+    pts = pos[corners]
+    return np.ascontiguousarray(
+        np.stack(
+            [pts[..., 0].min(1), pts[..., 0].max(1), pts[..., 1].min(1), pts[..., 1].max(1)], 1
+        )
+    ).reshape(-1, 4)
 
 
 def new_state(models: Sequence[WorldModel], topo: Topology) -> State:
     """Initial state of a packed batch: every world at its snapshot 0."""
     pos = np.ascontiguousarray(np.concatenate([m.pos0 for m in models]))
-    P, _S, N = pos.shape[0], topo.rest0.shape[0], topo.cell_corners.shape[0]
+    P = pos.shape[0]
+    n_obj = np.diff(topo.w_obj)
+    n_seg = int((n_obj * (n_obj + 1) // 2).max())
 
     def z(*shape):
         return np.zeros(shape, dtype=np.float64)
@@ -221,7 +264,7 @@ def new_state(models: Sequence[WorldModel], topo: Topology) -> State:
         pos_last=pos.copy(),
         u=z(P, 2),
         goal=topo.rest0.copy(),
-        rest=topo.rest0.copy(),
+        rest=topo.aspr_L0.copy(),
         coll=z(P, 2),
         xs=pos.copy(),  # static points keep their stage position = position
         vs=z(P, 2),
@@ -229,11 +272,17 @@ def new_state(models: Sequence[WorldModel], topo: Topology) -> State:
         inc_x=z(P, 2),
         inc_v=z(P, 2),
         delta=z(P, 2),
-        boxes=z(N, 4),
+        boxes=_initial_boxes(pos, topo.cell_corners),
         init_pos=pos.copy(),
         snap_pos=pos.copy(),
         snap_vel=z(P, 2),
         prev_pos=pos.copy(),
         prev_vel=z(P, 2),
         steps=np.zeros(len(models), dtype=np.int64),
+        ref_pos=pos.copy(),
+        pairs=np.zeros((int(topo.w_pcap[-1]), 2), dtype=np.int64),
+        pair_count=np.zeros(int(topo.w_pcap[-1]), dtype=np.int64),
+        pair_seg=np.zeros((len(models), n_seg + 1), dtype=np.int64),
+        list_ok=np.zeros(len(models), dtype=bool),
+        overflow=np.zeros(len(models), dtype=bool),
     )
