@@ -10,6 +10,3 @@ import numba
 JIT = {"cache": True, "nogil": True, "fastmath": False, "error_model": "numpy"}
 jit = numba.njit(**JIT)
 jit_parallel = numba.njit(parallel=True, **JIT)
-# small helpers called per cell pair / per point: inlined at the numba IR level, which also
-# removes the reference-count traffic of passing the batch tuples of arrays to a call
-jit_inline = numba.njit(inline="always", **JIT)

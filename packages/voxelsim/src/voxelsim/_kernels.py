@@ -105,87 +105,102 @@ def _intersects(pos, p1, p2, q1, q2):
 
 
 @jit
-def _resolve(cx, main, ref):
-    """Contact response of the corners of ``main`` inside ``ref`` (spec 5.2, 5.4).
+def _narrow(cx, buf, n):
+    """resolve(A, B) then resolve(B, A) (spec 5.1, 5.2, 5.4) for the ``n`` pairs in ``buf``.
 
+    The broad phase only collects the overlapping pairs, in canonical order; this one loop
+    applies the contact response to all of them (the body of resolve is written inline: a
+    call per pair with the arrays it needs costs more than the test itself).
     ``cx = (pos, u, coll, boxes, corners, surface, ends, static)``.
     """
-    pos, u, coll, boxes, corners, surface, ends, _ = cx
-    r0, r1, r2, r3 = corners[ref, 0], corners[ref, 1], corners[ref, 2], corners[ref, 3]
-    tlx, tly, trx, try_ = pos[r0, 0], pos[r0, 1], pos[r1, 0], pos[r1, 1]
-    blx, bly, brx, bry = pos[r2, 0], pos[r2, 1], pos[r3, 0], pos[r3, 1]
-    x0, x1, y0, y1 = boxes[ref, 0], boxes[ref, 1], boxes[ref, 2], boxes[ref, 3]
-    for corner in range(4):
-        p = corners[main, corner]
-        if p == r0 or p == r1 or p == r2 or p == r3:  # noqa: SIM109 (scalar compares in numba)
+    pos, u, coll, boxes, corners, surface, ends, static = cx
+    for j in range(2 * n):
+        a, b = buf[j // 2, 0], buf[j // 2, 1]
+        if static[a] and static[b]:
             continue
-        px, py = pos[p, 0], pos[p, 1]
-        if not _inside(px, py, tlx, tly, trx, try_, blx, bly, brx, bry, x0, x1, y0, y1):
-            continue
-        best = -1
-        best_dist = 0.0
-        for side in range(4):
-            if not surface[ref, side]:
+        main, ref = (a, b) if j % 2 == 0 else (b, a)
+        r0, r1, r2, r3 = corners[ref, 0], corners[ref, 1], corners[ref, 2], corners[ref, 3]
+        tlx, tly, trx, try_ = pos[r0, 0], pos[r0, 1], pos[r1, 0], pos[r1, 1]
+        blx, bly, brx, bry = pos[r2, 0], pos[r2, 1], pos[r3, 0], pos[r3, 1]
+        x0, x1, y0, y1 = boxes[ref, 0], boxes[ref, 1], boxes[ref, 2], boxes[ref, 3]
+        for corner in range(4):
+            p = corners[main, corner]
+            if p == r0 or p == r1 or p == r2 or p == r3:  # noqa: SIM109 (scalar compares in numba)
                 continue
-            qa, qb = ends[ref, side, 0], ends[ref, side, 1]
-            hit = False
-            for k in range(2):
-                ms = _SIDES_AT[corner, k]
-                hit = hit or _intersects(pos, ends[main, ms, 0], ends[main, ms, 1], qa, qb)
-            if not hit:
+            px, py = pos[p, 0], pos[p, 1]
+            if not _inside(px, py, tlx, tly, trx, try_, blx, bly, brx, bry, x0, x1, y0, y1):
                 continue
+            best = -1
+            best_dist = 0.0
+            for side in range(4):
+                if not surface[ref, side]:
+                    continue
+                qa, qb = ends[ref, side, 0], ends[ref, side, 1]
+                hit = False
+                for k in range(2):
+                    ms = _SIDES_AT[corner, k]
+                    hit = hit or _intersects(pos, ends[main, ms, 0], ends[main, ms, 1], qa, qb)
+                if not hit:
+                    continue
+                ex, ey = pos[qb, 0] - pos[qa, 0], pos[qb, 1] - pos[qa, 1]
+                length = math.sqrt(ex * ex + ey * ey)
+                if length < K.SHORT_SIDE:
+                    dist = K.FAR
+                else:
+                    dist = abs(ex * (py - pos[qa, 1]) - ey * (px - pos[qa, 0])) / length
+                if best < 0 or dist < best_dist:
+                    best = side
+                    best_dist = dist
+            if best < 0:
+                continue
+            qa, qb = ends[ref, best, 0], ends[ref, best, 1]
             ex, ey = pos[qb, 0] - pos[qa, 0], pos[qb, 1] - pos[qa, 1]
-            length = math.sqrt(ex * ex + ey * ey)
-            if length < K.SHORT_SIDE:
-                dist = K.FAR
-            else:
-                dist = abs(ex * (py - pos[qa, 1]) - ey * (px - pos[qa, 0])) / length
-            if best < 0 or dist < best_dist:
-                best = side
-                best_dist = dist
-        if best < 0:
-            continue
-        qa, qb = ends[ref, best, 0], ends[ref, best, 1]
-        ex, ey = pos[qb, 0] - pos[qa, 0], pos[qb, 1] - pos[qa, 1]
-        nx, ny = -ey, ex
-        nn = math.sqrt(nx * nx + ny * ny)
-        if nn > 0.0:
-            nx, ny = nx / nn, ny / nn
-        mag = K.K_CONTACT * (K.CONTACT_OFFSET + best_dist)
-        fnx, fny = nx * mag, ny * mag
-        sp = -K.CONTACT_DAMP * (nx * u[p, 0] + ny * u[p, 1])
-        sa = K.CONTACT_DAMP * (nx * u[qa, 0] + ny * u[qa, 1])
-        sb = K.CONTACT_DAMP * (nx * u[qb, 0] + ny * u[qb, 1])
-        coll[p, 0] += fnx + sp * nx
-        coll[p, 1] += fny + sp * ny
-        coll[qa, 0] -= fnx / 2 + (sa * nx) / 2
-        coll[qa, 1] -= fny / 2 + (sa * ny) / 2
-        coll[qb, 0] -= fnx / 2 + (sb * nx) / 2
-        coll[qb, 1] -= fny / 2 + (sb * ny) / 2
-        tx, ty = -ny, nx
-        vt = tx * u[p, 0] + ty * u[p, 1]
-        if vt < 0.0:
-            tx, ty, vt = -tx, -ty, -vt
-        fn = math.sqrt(fnx * fnx + fny * fny)
-        mu_fn = K.FRICTION_COEF * fn
-        g = -K.FRICTION_CONST * mu_fn * math.tanh(vt / mu_fn)
-        ffx, ffy = g * tx, g * ty
-        coll[p, 0] += ffx
-        coll[p, 1] += ffy
-        coll[qa, 0] -= ffx / 2
-        coll[qa, 1] -= ffy / 2
-        coll[qb, 0] -= ffx / 2
-        coll[qb, 1] -= ffy / 2
+            nx, ny = -ey, ex
+            nn = math.sqrt(nx * nx + ny * ny)
+            if nn > 0.0:
+                nx, ny = nx / nn, ny / nn
+            mag = K.K_CONTACT * (K.CONTACT_OFFSET + best_dist)
+            fnx, fny = nx * mag, ny * mag
+            sp = -K.CONTACT_DAMP * (nx * u[p, 0] + ny * u[p, 1])
+            sa = K.CONTACT_DAMP * (nx * u[qa, 0] + ny * u[qa, 1])
+            sb = K.CONTACT_DAMP * (nx * u[qb, 0] + ny * u[qb, 1])
+            coll[p, 0] += fnx + sp * nx
+            coll[p, 1] += fny + sp * ny
+            coll[qa, 0] -= fnx / 2 + (sa * nx) / 2
+            coll[qa, 1] -= fny / 2 + (sa * ny) / 2
+            coll[qb, 0] -= fnx / 2 + (sb * nx) / 2
+            coll[qb, 1] -= fny / 2 + (sb * ny) / 2
+            tx, ty = -ny, nx
+            vt = tx * u[p, 0] + ty * u[p, 1]
+            if vt < 0.0:
+                tx, ty, vt = -tx, -ty, -vt
+            fn = math.sqrt(fnx * fnx + fny * fny)
+            mu_fn = K.FRICTION_COEF * fn
+            g = -K.FRICTION_CONST * mu_fn * math.tanh(vt / mu_fn)
+            ffx, ffy = g * tx, g * ty
+            coll[p, 0] += ffx
+            coll[p, 1] += ffy
+            coll[qa, 0] -= ffx / 2
+            coll[qa, 1] -= ffy / 2
+            coll[qb, 0] -= ffx / 2
+            coll[qb, 1] -= ffy / 2
 
 
 @jit
-def _pair(cx, a, b):
-    """resolve(A, B) then resolve(B, A) (spec 5.1), unless no point of either can move."""
-    static = cx[7]
+def _push(static, buf, n, a, b):
+    """Append an overlapping pair to the narrow-phase buffer (the caller flushes when full).
+
+    Pairs of two cells none of whose points can move are dropped: their forces act on
+    points that never move (spec 5.4 step 5), so they cannot change any result. Takes single
+    arrays, not the tuples: passing a tuple of arrays to a call costs reference-count updates
+    for each of them, which per pair would cost more than the work.
+    """
     if static[a] and static[b]:
-        return
-    _resolve(cx, a, b)
-    _resolve(cx, b, a)
+        return n
+    buf[n, 0] = a
+    buf[n, 1] = b
+    n += 1
+    return n
 
 
 @jit
@@ -202,17 +217,17 @@ def _lut_range(ox, o, x0, x1, y0, y1):
 
 
 @jit
-def _static_pairs(cx, ox, s_obj, d_obj, static_first):
+def _static_pairs(cx, buf, n, ox, s_obj, d_obj, static_first):
     """Pairs of a static object and a dynamic one, in canonical (outer, inner) order.
 
     ``ox = (obj_surf, surf_cells, lut, obj_lut, obj_gx, obj_gy, obj_h, obj_w)``: the cells of
     a static object are looked up through its grid instead of scanned.
     """
-    boxes = cx[3]
+    boxes, static = cx[3], cx[7]
     obj_surf, surf_cells, lut, obj_lut = ox[0], ox[1], ox[2], ox[3]
     d0, d1 = obj_surf[d_obj], obj_surf[d_obj + 1]
     if d1 == d0:
-        return
+        return n
     w = ox[7][s_obj]
     lut0 = obj_lut[s_obj]
     if static_first:
@@ -232,7 +247,10 @@ def _static_pairs(cx, ox, s_obj, d_obj, static_first):
                 for i in range(d0, d1):
                     b = surf_cells[i]
                     if _overlap(boxes, a, b):
-                        _pair(cx, a, b)
+                        n = _push(static, buf, n, a, b)
+                        if n == buf.shape[0]:  # full: run the narrow phase, keep collecting
+                            _narrow(cx, buf, n)
+                            n = 0
     else:
         for i in range(d0, d1):
             a = surf_cells[i]
@@ -243,7 +261,11 @@ def _static_pairs(cx, ox, s_obj, d_obj, static_first):
                 for cc in range(c0, c1 + 1):
                     b = lut[lut0 + r * w + cc]
                     if b >= 0 and _overlap(boxes, a, b):
-                        _pair(cx, a, b)
+                        n = _push(static, buf, n, a, b)
+                        if n == buf.shape[0]:  # full: run the narrow phase, keep collecting
+                            _narrow(cx, buf, n)
+                            n = 0
+    return n
 
 
 @jit
@@ -289,9 +311,9 @@ def _build_pairs(topo, st, w):
 
 
 @jit
-def _brute_pairs(cx, ox, rc, oi, oj):
-    """All overlapping surface-cell pairs of two dynamic objects; returns the robot count."""
-    boxes, obj_surf, surf_cells = cx[3], ox[0], ox[1]
+def _brute_pairs(cx, buf, n, ox, rc, oi, oj):
+    """All overlapping surface-cell pairs of two dynamic objects; returns (n, robot count)."""
+    boxes, static, obj_surf, surf_cells = cx[3], cx[7], ox[0], ox[1]
     count = 0
     for ia in range(obj_surf[oi], obj_surf[oi + 1]):
         a = surf_cells[ia]
@@ -299,23 +321,29 @@ def _brute_pairs(cx, ox, rc, oi, oj):
             b = surf_cells[ib]
             if a == b or not _overlap(boxes, a, b):
                 continue
-            _pair(cx, a, b)
+            n = _push(static, buf, n, a, b)
+            if n == buf.shape[0]:  # full: run the narrow phase, keep collecting
+                _narrow(cx, buf, n)
+                n = 0
             if oi == oj and (abs(rc[a, 0] - rc[b, 0]) > 1 or abs(rc[a, 1] - rc[b, 1]) > 1):
                 count += 1
-    return count
+    return n, count
 
 
 @jit
-def _listed_pairs(cx, pairs, pair_count, lo, hi):
-    """The overlapping pairs among candidate-list entries ``lo:hi``; returns the robot count."""
-    boxes = cx[3]
+def _listed_pairs(cx, buf, n, pairs, pair_count, lo, hi):
+    """The overlapping pairs among candidate-list entries ``lo:hi``; returns (n, count)."""
+    boxes, static = cx[3], cx[7]
     count = 0
     for k in range(lo, hi):
         a, b = pairs[k, 0], pairs[k, 1]
         if _overlap(boxes, a, b):
-            _pair(cx, a, b)
+            n = _push(static, buf, n, a, b)
+            if n == buf.shape[0]:  # full: run the narrow phase, keep collecting
+                _narrow(cx, buf, n)
+                n = 0
             count += pair_count[k]
-    return count
+    return n, count
 
 
 # ---------------------------------------------------------------- dynamics (spec 3)
@@ -521,6 +549,7 @@ def _step_world(topo, st, w, action):
     obj_static, obj_robot, obj_surf = topo.obj_static, topo.obj_robot, topo.obj_surf
     base = topo.w_pcap[w]
     boxes, pairs, pair_count, pair_seg = st.boxes, st.pairs, st.pair_count, st.pair_seg
+    buf = st.narrow[w]
     for _ in range(K.SUBSTEPS):
         # 1. collision forces from the current state (spec 5) and the instability verdict
         for i in range(p0, p1):
@@ -532,25 +561,28 @@ def _step_world(topo, st, w, action):
             _build_pairs(topo, st, w)
         overflow = st.overflow[w]
         unstable = False
-        seg = 0
+        seg, n = 0, 0
         for oi in range(o0, o1):
             count = 0
             for oj in range(oi, o1):
                 si, sj = obj_static[oi], obj_static[oj]
+                c = 0
                 if si and sj:
                     pass
                 elif sj:
-                    _static_pairs(cx, ox, oj, oi, False)
+                    n = _static_pairs(cx, buf, n, ox, oj, oi, False)
                 elif si:
-                    _static_pairs(cx, ox, oi, oj, True)
+                    n = _static_pairs(cx, buf, n, ox, oi, oj, True)
                 elif overflow:
-                    count += _brute_pairs(cx, ox, topo.cell_rc, oi, oj)
+                    n, c = _brute_pairs(cx, buf, n, ox, topo.cell_rc, oi, oj)
                 else:
                     lo, hi = base + pair_seg[w, seg], base + pair_seg[w, seg + 1]
-                    count += _listed_pairs(cx, pairs, pair_count, lo, hi)
+                    n, c = _listed_pairs(cx, buf, n, pairs, pair_count, lo, hi)
+                count += c
                 seg += 1
             if obj_robot[oi] and count > obj_surf[oi + 1] - obj_surf[oi]:
                 unstable = True
+        _narrow(cx, buf, n)
         # 2. rest-length relaxation of every spring that can matter
         for i in range(sa.shape[0]):
             a, b = sa[i], sb[i]

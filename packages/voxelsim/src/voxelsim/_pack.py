@@ -17,6 +17,8 @@ import numpy as np
 from voxelsim import constants as K
 from voxelsim._build import WorldModel
 
+NARROW_BUFFER = 512  # pairs collected before the narrow phase runs (it flushes when full)
+
 
 class Topology(NamedTuple):
     """Constant arrays of a batch (global indices)."""
@@ -94,6 +96,7 @@ class State(NamedTuple):
     pair_seg: np.ndarray  # (B, n_object_pairs + 1) list segment of each object pair
     list_ok: np.ndarray  # (B,) the pair list is valid
     overflow: np.ndarray  # (B,) the list overflowed: brute force until the next rebuild
+    narrow: np.ndarray  # (B, NARROW, 2) overlapping pairs collected for the narrow phase
 
 
 def _offsets(counts: Sequence[int]) -> np.ndarray:
@@ -285,4 +288,5 @@ def new_state(models: Sequence[WorldModel], topo: Topology) -> State:
         pair_seg=np.zeros((len(models), n_seg + 1), dtype=np.int64),
         list_ok=np.zeros(len(models), dtype=bool),
         overflow=np.zeros(len(models), dtype=bool),
+        narrow=np.zeros((len(models), NARROW_BUFFER, 2), dtype=np.int64),
     )
