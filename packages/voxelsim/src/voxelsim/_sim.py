@@ -118,6 +118,20 @@ class Simulator:
             return st.init_pos if pos else np.zeros_like(st.init_pos)
         raise ValueError(f"which must be one of {_WHICH}, got {which!r}")
 
+    def object_slice(self, world: int, name: str | None = None) -> slice:
+        """Rows of object ``name`` of ``world`` in the arrays of :meth:`snapshot`."""
+        return self._range(world, name)
+
+    def snapshot(self, which: str = "current") -> tuple[np.ndarray, np.ndarray]:
+        """Read-only views ``(positions, velocities)`` of all points of all worlds, ``(P, 2)``.
+
+        Index them with :meth:`object_slice`; they change in place at the next step.
+        """
+        pos, vel = self._pick(which, True), self._pick(which, False)
+        pos, vel = pos.view(), vel.view()
+        pos.flags.writeable = vel.flags.writeable = False
+        return pos, vel
+
     def positions(self, world: int, name: str | None = None, which: str = "current") -> np.ndarray:
         """Point positions ``(n, 2)`` of object ``name`` (all points if None) at a snapshot."""
         return self._pick(which, True)[self._range(world, name)].copy()

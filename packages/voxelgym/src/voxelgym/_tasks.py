@@ -1,0 +1,110 @@
+"""The four EvoGym tasks: observations and rewards from simulator snapshots (spec section 7).
+
+Everything here works on one world of a :class:`voxelsim.Simulator` at a time, reading the
+snapshot views, so that the single env and the vector env compute the same numbers.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass
+
+import numpy as np
+
+import voxelsim as vs
+
+UNSTABLE_PENALTY = 3.0
+GOAL_BONUS = 1.0
+
+
+@dataclass(frozen=True)
+class Task:
+    """What distinguishes one EvoGym task from another."""
+
+    name: str
+    world: Callable[..., list[vs.WorldObject]]
+    goal_x: float  # robot COM x beyond which the episode ends with +1
+    package: bool  # the world has a box named "package"
+    orientation: bool  # the observation carries the robot orientation (BridgeWalker)
+
+    def head_dim(self) -> int:
+        """Observation entries before the 2n relative positions."""
+        return 6 if self.package else (3 if self.orientation else 2)
+
+
+TASKS = {
+    "Walker-v0": Task("Walker-v0", vs.worlds.walker, 9.9, False, False),
+    "Carrier-v0": Task("Carrier-v0", vs.worlds.carrier, 9.9, True, False),
+    "Pusher-v0": Task("Pusher-v0", vs.worlds.pusher, 9.9, True, False),
+    "BridgeWalker-v0": Task("BridgeWalker-v0", vs.worlds.bridge_walker, 6.0, False, True),
+}
+
+
+def task(name: str) -> Task:
+    """The :class:`Task` called ``name`` (bare EvoGym id, e.g. ``"Carrier-v0"``)."""
+    try:
+        return TASKS[name]
+    except KeyError:
+        raise ValueError(f"unknown task {name!r}; known: {sorted(TASKS)}") from None
+
+
+class Tracker:
+    """Observation and reward of one world of a simulator (spec 6 and 7)."""
+
+    def __init__(self, sim: vs.Simulator, world: int, spec: Task) -> None:
+        self.sim, self.world, self.task = sim, world, spec
+        self.robot = sim.object_slice(world, "robot")
+        self.box = sim.object_slice(world, "package") if spec.package else None
+        self.n_points = self.robot.stop - self.robot.start
+        self.obs_dim = spec.head_dim() + 2 * self.n_points
+        self._initial = sim.positions(world, "robot", "initial")
+
+    def coms(self, which: str) -> tuple[float, float, float]:
+        """Robot COM x, package COM x and y (NaN without a package) at a snapshot."""
+        pos, _ = self.sim.snapshot(which)
+        rx = float(pos[self.robot, 0].mean())
+        if self.box is None:
+            return rx, np.nan, np.nan
+        b = pos[self.box].mean(axis=0)
+        return rx, float(b[0]), float(b[1])
+
+    def observe(self) -> np.ndarray:
+        """The task's observation vector (float64) at the current snapshot."""
+        pos, vel = self.sim.snapshot("current")
+        p, v = pos[self.robot], vel[self.robot]
+        com = p.mean(axis=0)
+        rel = p - com
+        head = [v.mean(axis=0)]
+        if self.box is not None:
+            bp, bv = pos[self.box], vel[self.box]
+            head += [bp.mean(axis=0) - com, bv.mean(axis=0)]
+        elif self.task.orientation:
+            head.append([vs.orientation(p, self._initial)])
+        return np.concatenate([*head, rel[:, 0], rel[:, 1]])
+
+    def reward(
+        self, before: tuple[float, float, float], after: tuple[float, float, float]
+    ) -> float:
+        """Per-step reward from the COMs before and after the step (spec 7.1-7.4)."""
+        rx0, bx0, by0 = before
+        rx1, bx1, by1 = after
+        name = self.task.name
+        if name == "Carrier-v0":
+            r = 0.5 * (bx1 - bx0) + 0.5 * (rx1 - rx0)
+            if by1 < 0.3:
+                r += 10.0 * (by1 - by0)
+            return r
+        if name == "Pusher-v0":
+            r = 0.75 * (bx1 - bx0) + 0.5 * (rx1 - rx0) + (abs(rx0 - bx0) - abs(rx1 - bx1))
+            if by1 < 0.0:
+                r += 10.0 * (by1 - by0)
+            return r
+        return rx1 - rx0
+
+    def info(self, after: tuple[float, float, float], unstable: bool) -> dict:
+        """Extras for ``info``: robot COM, package COM (if any), whether it was unstable."""
+        pos, _ = self.sim.snapshot("current")
+        out = {"robot_com": pos[self.robot].mean(axis=0), "unstable": bool(unstable)}
+        if self.box is not None:
+            out["package_com"] = pos[self.box].mean(axis=0)
+        return out

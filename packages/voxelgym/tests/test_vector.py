@@ -1,0 +1,84 @@
+"""The native vector env equals gymnasium's SyncVectorEnv over the single envs."""
+
+import gymnasium as gym
+import numpy as np
+import pytest
+from gymnasium.vector import SyncVectorEnv
+
+import voxelgym
+
+BODIES = [
+    np.array(
+        [[3, 3, 0, 0, 1], [0, 3, 0, 1, 2], [4, 1, 0, 3, 2], [0, 4, 4, 3, 4], [0, 3, 4, 2, 1]]
+    ),
+    np.array(
+        [[1, 1, 2, 2, 1], [4, 3, 3, 4, 2], [3, 0, 1, 0, 3], [4, 0, 2, 0, 4], [3, 0, 0, 0, 3]]
+    ),
+    np.array([[3, 3, 3], [4, 2, 4], [1, 0, 1]]),
+]
+
+
+@pytest.mark.parametrize("task", sorted(voxelgym.TASKS))
+def test_same_body_equals_sync_vector_env(task):
+    n, steps, limit = 3, 45, 20  # short limit to exercise truncation and autoreset
+    sync = SyncVectorEnv(
+        [lambda: gym.make(voxelgym.env_id(task), body=BODIES[1], max_episode_steps=limit)] * n
+    )
+    ours = voxelgym.VoxelVectorEnv([BODIES[1]] * n, task, max_episode_steps=limit)
+    assert ours.homogeneous
+    assert ours.single_observation_space == sync.single_observation_space
+    assert ours.single_action_space == sync.single_action_space
+    o1, _ = sync.reset(seed=0)
+    o2, _ = ours.reset(seed=0)
+    np.testing.assert_array_equal(o1, o2)
+    rng = np.random.default_rng(0)
+    for _ in range(steps):
+        a = rng.uniform(0.6, 1.6, (n, ours.single_action_space.shape[0]))
+        r1 = sync.step(a)
+        r2 = ours.step(a)
+        for x, y in zip(r1[:4], r2[:4], strict=True):
+            np.testing.assert_array_equal(x, y)
+
+
+def test_mixed_bodies_and_tasks_equal_single_envs():
+    tasks = ["Walker-v0", "Carrier-v0", "BridgeWalker-v0"]
+    limit = 15
+    ours = voxelgym.VoxelVectorEnv(BODIES, tasks, max_episode_steps=limit)
+    assert not ours.homogeneous
+    singles = [
+        gym.make(voxelgym.env_id(t), body=b, max_episode_steps=limit)
+        for t, b in zip(tasks, BODIES, strict=True)
+    ]
+    obs, _ = ours.reset(seed=0)
+    done = [False] * 3
+    for i, env in enumerate(singles):
+        o, _ = env.reset()
+        np.testing.assert_array_equal(obs[i, : ours.obs_dims[i]], o)
+        assert not obs[i, ours.obs_dims[i] :].any()
+    rng = np.random.default_rng(1)
+    for _ in range(40):
+        a = rng.uniform(0.6, 1.6, ours.action_space.shape)
+        obs, rew, term, trunc, info = ours.step(a)
+        for i, env in enumerate(singles):
+            if done[i]:
+                o, _ = env.reset()
+                r, te, tr = 0.0, False, False
+            else:
+                o, r, te, tr, _ = env.step(a[i, : ours.action_dims[i]])
+            done[i] = te or tr
+            np.testing.assert_array_equal(obs[i, : ours.obs_dims[i]], o)
+            assert (rew[i], term[i], trunc[i]) == (r, te, tr)
+    assert info["_package_com"].tolist() == [False, True, False]
+
+
+def test_vector_env_validates_input():
+    env = voxelgym.VoxelVectorEnv(BODIES[:2], "Walker-v0")
+    env.reset()
+    with pytest.raises(ValueError, match=r"shape \(2, 11\)"):
+        env.step(np.ones((2, 5)))
+    bad = np.ones((2, 11))
+    bad[1, 0] = np.nan
+    with pytest.raises(ValueError, match="env 1, actuator 0"):
+        env.step(bad)
+    with pytest.raises(ValueError, match="2 bodies but 1 tasks"):
+        voxelgym.VoxelVectorEnv(BODIES[:2], ["Walker-v0"])
