@@ -119,12 +119,19 @@ class VoxelVectorEnv(VectorEnv):
 
     # -- gymnasium API
     def reset(self, *, seed: int | Sequence[int] | None = None, options: dict | None = None):
-        """Reset every env; the tasks are deterministic, ``seed`` only seeds ``np_random``."""
+        """Reset every env, or only those in ``options["reset_mask"]`` (gymnasium's partial
+        reset, used by trainers that reset finished episodes in the same step); the tasks are
+        deterministic, ``seed`` only seeds ``np_random``."""
         super().reset(seed=seed if isinstance(seed, int | None) else seed[0])
-        self.sim.reset()
-        self._elapsed[:] = 0
-        self._needs_reset[:] = False
-        self._observe(np.arange(self.num_envs))
+        mask = np.ones(self.num_envs, dtype=bool)
+        if options and "reset_mask" in options:
+            mask = np.asarray(options["reset_mask"])
+            if mask.shape != (self.num_envs,) or mask.dtype != bool:
+                raise ValueError(f"reset_mask must be a bool array of shape ({self.num_envs},)")
+        self.sim.reset(mask)
+        self._elapsed[mask] = 0
+        self._needs_reset[mask] = False
+        self._observe(np.flatnonzero(mask))
         return self._obs.copy(), self._infos(np.zeros(self.num_envs, dtype=bool))
 
     def step(self, actions: ArrayLike):

@@ -1,0 +1,22 @@
+"""ppo-lite: the PPO of the original EvoGym experiments, resumable, batched over a population.
+
+Takes envs through the gymnasium vector API only (no simulator dependency).
+"""
+
+from ppo_lite.config import PPOConfig
+from ppo_lite.gae import gae
+from ppo_lite.running import RunningMeanStd
+from ppo_lite.toy import PointMassVectorEnv
+from ppo_lite.trainer import PopulationTrainer, Trainer
+
+__version__ = "0.1.0"
+
+__all__ = [
+    "PPOConfig",
+    "PointMassVectorEnv",
+    "PopulationTrainer",
+    "RunningMeanStd",
+    "Trainer",
+    "__version__",
+    "gae",
+]

@@ -1,0 +1,98 @@
+"""Trainer behaviour: learning on a toy task, exact resumption, batched == alone, checkpoints."""
+
+import numpy as np
+import pytest
+import torch
+
+import ppo_lite as pl
+
+CFG = pl.PPOConfig(eval_interval=2, num_steps=32, action_shift=False)
+
+
+def trainer(dims=((3, 1),), seed=0, cfg=CFG):
+    env = pl.PointMassVectorEnv([d for d in dims for _ in range(cfg.num_envs)], horizon=20)
+    ev = pl.PointMassVectorEnv(list(dims), horizon=20)
+    return pl.PopulationTrainer(
+        env,
+        ev,
+        len(dims),
+        cfg,
+        seeds=[seed + k for k in range(len(dims))],
+        keys=[str(d) for d in dims],
+    )
+
+
+@pytest.fixture(autouse=True)
+def _single_thread():
+    torch.set_num_threads(1)
+
+
+def params(t):
+    return {n: p.detach().clone() for n, p in t.params.items()}
+
+
+def test_learns_the_point_mass_task():
+    cfg = pl.PPOConfig(eval_interval=10, action_shift=False)
+    env, ev = pl.PointMassVectorEnv([(3, 1)] * 4), pl.PointMassVectorEnv([(3, 1)])
+    t = pl.Trainer(env, ev, cfg, seed=0)
+    t.train(121)
+    first, last = t.curve[0][1], t.fitness()
+    # standing still scores -100 over the 50 steps; PPO gets within ~-50 in 120 iterations
+    assert first < -80
+    assert last > -60
+    assert [i for i, _ in t.curve] == list(range(0, 121, 10))
+
+
+def test_resume_equals_one_uninterrupted_run_bit_for_bit():
+    a, b = trainer(), trainer()
+    a.train(6)
+    b.train(2)
+    b.train(1)
+    b.train(3)
+    for n, p in params(a).items():
+        assert torch.equal(p, params(b)[n]), n
+    assert a.curves == b.curves
+    np.testing.assert_array_equal(a.obs_rms[0].mean, b.obs_rms[0].mean)
+
+
+def test_population_equals_each_controller_alone():
+    dims = [(3, 1), (2, 2), (3, 3)]
+    together = trainer(dims, seed=10)
+    together.train(4)
+    for k, d in enumerate(dims):
+        alone = trainer([d], seed=10 + k)
+        alone.train(4)
+        for n, p in params(alone).items():
+            q = params(together)[n][k : k + 1]
+            sl = tuple(slice(0, s) for s in p.shape)
+            torch.testing.assert_close(q[sl], p, rtol=1e-5, atol=1e-6)
+        assert [i for i, _ in alone.curves[0]] == [i for i, _ in together.curves[k]]
+        np.testing.assert_allclose(
+            [r for _, r in alone.curves[0]], [r for _, r in together.curves[k]], rtol=1e-5
+        )
+
+
+def test_checkpoint_round_trip_and_errors(tmp_path):
+    a = trainer()
+    a.train(3)
+    a.save(tmp_path / "a.pt")
+    b = trainer(seed=5)
+    b.load(tmp_path / "a.pt")
+    for n, p in params(a).items():
+        assert torch.equal(p, params(b)[n])
+    assert b.iteration.tolist() == [3]
+    assert b.curves == a.curves
+    c = trainer(dims=((2, 1),))
+    with pytest.raises(ValueError, match="controllers"):
+        c.load(tmp_path / "a.pt")
+    (tmp_path / "bad.pt").write_bytes(b"not a checkpoint")
+    with pytest.raises(ValueError, match="not a readable ppo-lite checkpoint"):
+        a.load(tmp_path / "bad.pt")
+    with pytest.raises(ValueError, match="not a ppo-lite checkpoint"):
+        a.load_state_dict({"format": "other"})
+
+
+def test_env_size_mismatch_is_reported():
+    env, ev = pl.PointMassVectorEnv([(3, 1)] * 3), pl.PointMassVectorEnv([(3, 1)])
+    with pytest.raises(ValueError, match="need 4"):
+        pl.Trainer(env, ev, CFG)
