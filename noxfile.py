@@ -33,7 +33,11 @@ def _local_deps(package: str) -> list[str]:
     order: list[str] = []
 
     def visit(pkg: str) -> None:
-        for req in _project(pkg).get("dependencies", []):
+        meta = _project(pkg)
+        reqs = list(meta.get("dependencies", []))
+        for extra in meta.get("optional-dependencies", {}).values():
+            reqs += extra  # test extras may need siblings too (installed from the repo)
+        for req in reqs:
             dist = req.split(";")[0].split("[")[0]
             for sep in "<>=!~ ":
                 dist = dist.split(sep)[0]

@@ -1,0 +1,31 @@
+"""adacontrol: schedules that decide how long each body's controller trains before selection.
+
+``FixedSchedule`` (the paper's baselines), ``AdaControl`` (Algorithm 1) and ``FitControl``,
+talking to trainers and evolvers only through the Protocols in :mod:`adacontrol.protocols`.
+"""
+
+from adacontrol.protocols import CurveTrainer, Evolver
+from adacontrol.schedules import (
+    AdaControl,
+    FitControl,
+    FixedSchedule,
+    GenerationRecord,
+    PseudoStep,
+    curve_prefix,
+    fitness_at,
+)
+
+__version__ = "0.1.0"
+
+__all__ = [
+    "AdaControl",
+    "CurveTrainer",
+    "Evolver",
+    "FitControl",
+    "FixedSchedule",
+    "GenerationRecord",
+    "PseudoStep",
+    "__version__",
+    "curve_prefix",
+    "fitness_at",
+]
