@@ -208,19 +208,24 @@ class ReferenceWorld:
         self.x_last = self.x.copy()
         return unstable
 
+    @staticmethod
+    def correction(x, a, b, L0, hi, lo):
+        """The projection vector c of spec 3.4 for one edge, or None inside the bounds."""
+        dx = x[a] - x[b]
+        d = math.sqrt(dx[0] * dx[0] + dx[1] * dx[1])
+        if d / L0 > hi:
+            return dx * ((d - hi * L0) / (2 * d))
+        if d / L0 < lo:
+            return dx * ((d - lo * L0) / (2 * d))
+        return None
+
     def project(self):
         m, x = self.m, self.x
         delta = np.zeros_like(x)
-        for s in range(m.n_springs):
+        for s in range(m.n_springs):  # pass A: all springs from the same positions
             a, b = m.spring_ab[s]
-            dx = x[a] - x[b]
-            d = math.sqrt(dx[0] * dx[0] + dx[1] * dx[1])
-            L0 = m.rest0[s]
-            if d / L0 > K.STRETCH_HI:
-                c = dx * ((d - K.STRETCH_HI * L0) / (2 * d))
-            elif d / L0 < K.STRETCH_LO:
-                c = dx * ((d - K.STRETCH_LO * L0) / (2 * d))
-            else:
+            c = self.correction(x, a, b, m.rest0[s], K.STRETCH_HI, K.STRETCH_LO)
+            if c is None:
                 continue
             if not m.fixed[a]:
                 delta[a] -= K.STRETCH_CORR * c
@@ -228,23 +233,16 @@ class ReferenceWorld:
                 delta[b] += K.STRETCH_CORR * c
         self.x = x + delta
         x = self.x
-        for cell in range(len(m.cell_material)):
+        for cell in range(len(m.cell_material)):  # pass B: rigid sides, Gauss-Seidel
             if m.cell_material[cell] != K.RIGID:
                 continue
             for side in (TOP, RIGHT, BOTTOM, LEFT):
                 s = m.cell_sides[cell, side]
                 a, b = m.spring_ab[s]
-                dx = x[a] - x[b]
-                d = math.sqrt(dx[0] * dx[0] + dx[1] * dx[1])
-                L0 = m.rest0[s]
-                if d / L0 > K.RIGID_HI:
-                    c = dx * ((d - K.RIGID_HI * L0) / (2 * d))
-                elif d / L0 < K.RIGID_LO:
-                    c = dx * ((d - K.RIGID_LO * L0) / (2 * d))
-                else:
-                    continue
-                x[a] -= K.RIGID_CORR * c
-                x[b] += K.RIGID_CORR * c
+                c = self.correction(x, a, b, m.rest0[s], K.RIGID_HI, K.RIGID_LO)
+                if c is not None:
+                    x[a] -= K.RIGID_CORR * c
+                    x[b] += K.RIGID_CORR * c
 
     def step(self, action) -> bool:
         """One env step; returns True if it was unstable (then no snapshot is stored)."""
