@@ -62,7 +62,11 @@ class Tracker:
     def coms(self, which: str) -> tuple[float, float, float]:
         """Robot COM x, package COM x and y (NaN without a package) at a snapshot."""
         pos, _ = self.sim.snapshot(which)
-        rx = float(pos[self.robot, 0].mean())
+        return self.coms_from(pos)
+
+    def coms_from(self, pos: np.ndarray) -> tuple[float, float, float]:
+        """As :meth:`coms`, from a snapshot array of positions."""
+        rx = float(pos[self.robot].mean(axis=0)[0])
         if self.box is None:
             return rx, np.nan, np.nan
         b = pos[self.box].mean(axis=0)
@@ -70,7 +74,10 @@ class Tracker:
 
     def observe(self) -> np.ndarray:
         """The task's observation vector (float64) at the current snapshot."""
-        pos, vel = self.sim.snapshot("current")
+        return self.observe_from(*self.sim.snapshot("current"))
+
+    def observe_from(self, pos: np.ndarray, vel: np.ndarray) -> np.ndarray:
+        """As :meth:`observe`, from snapshot arrays of positions and velocities."""
         p, v = pos[self.robot], vel[self.robot]
         com = p.mean(axis=0)
         rel = p - com

@@ -91,12 +91,14 @@ class VoxelVectorEnv(VectorEnv):
         self._elapsed = np.zeros(n, dtype=np.int64)
         self._needs_reset = np.zeros(n, dtype=bool)
         self._obs = np.zeros((n, d), dtype=np.float32)
+        self._has_box = np.array([t.box is not None for t in self.trackers])
         self.camera = Camera()
 
     # -- helpers
     def _observe(self, envs: np.ndarray) -> None:
+        pos, vel = self.sim.snapshot("current")
         for i in envs:
-            o = self.trackers[i].observe()
+            o = self.trackers[i].observe_from(pos, vel)
             self._obs[i, : o.size] = np.clip(o, -OBS_BOUND, OBS_BOUND)
 
     def _infos(self, unstable: np.ndarray) -> dict:
@@ -104,7 +106,7 @@ class VoxelVectorEnv(VectorEnv):
         pos, _ = self.sim.snapshot("current")
         robot = np.stack([pos[t.robot].mean(axis=0) for t in self.trackers])
         box = np.full((n, 2), np.nan)
-        has_box = np.array([t.box is not None for t in self.trackers])
+        has_box = self._has_box
         for i in np.flatnonzero(has_box):
             box[i] = pos[self.trackers[i].box].mean(axis=0)
         every = np.ones(n, dtype=bool)
@@ -159,11 +161,12 @@ class VoxelVectorEnv(VectorEnv):
             self.sim.reset(resetting)
             self._elapsed[resetting] = 0
         idx = np.flatnonzero(stepping)
-        before = [self.trackers[i].coms("current") for i in idx]
+        pos, _ = self.sim.snapshot("current")  # a view: read "before" now, "after" below
+        before = [self.trackers[i].coms_from(pos) for i in idx]
         unstable = self.sim.step(acts, active=stepping)
         for k, i in enumerate(idx):
             t = self.trackers[i]
-            after = t.coms("current")
+            after = t.coms_from(pos)
             r = t.reward(before[k], after)
             if unstable[i]:
                 r -= _tasks.UNSTABLE_PENALTY
