@@ -33,10 +33,21 @@ def best_rate(run, n_steps: int, repeats: int) -> float:
     return n_steps / best
 
 
+def best_rates(runs, n_steps: int, repeats: int) -> list[float]:
+    """Like :func:`best_rate` for several runs, alternated so that noise hits them alike."""
+    best = [np.inf] * len(runs)
+    for _ in range(repeats):
+        for k, run in enumerate(runs):
+            t0 = time.perf_counter()
+            run()
+            best[k] = min(best[k], time.perf_counter() - t0)
+    return [n_steps / b for b in best]
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__)
     parser.add_argument("--steps", type=int, default=400)
-    parser.add_argument("--repeats", type=int, default=3)
+    parser.add_argument("--repeats", type=int, default=5)
     args = parser.parse_args()
     rng = np.random.default_rng(12345)
     print(
@@ -72,8 +83,7 @@ def main() -> None:
                     if unstable.any():
                         sim.reset(unstable)
 
-            v = best_rate(vector, steps * b, args.repeats)
-            r = best_rate(raw, steps * b, args.repeats)
+            v, r = best_rates((vector, raw), steps * b, args.repeats)
             row += f"{v:>10,.0f}{r:>10,.0f}{1 - v / r:>7.0%}"
         print(row)
 

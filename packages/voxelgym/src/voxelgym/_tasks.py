@@ -12,8 +12,10 @@ from dataclasses import dataclass
 import numpy as np
 
 import voxelsim as vs
+from voxelgym import _observe
 
 UNSTABLE_PENALTY = 3.0
+OBS_BOUND = 100.0
 GOAL_BONUS = 1.0
 
 
@@ -57,37 +59,43 @@ class Tracker:
         self.box = sim.object_slice(world, "package") if spec.package else None
         self.n_points = self.robot.stop - self.robot.start
         self.obs_dim = spec.head_dim() + 2 * self.n_points
-        self._initial = sim.positions(world, "robot", "initial")
+        self.kind = (
+            _observe.BOX
+            if spec.package
+            else (_observe.BRIDGE if spec.orientation else _observe.WALKER)
+        )
+        box = (self.box.start, self.box.stop) if self.box is not None else (-1, -1)
+        self.ranges = np.array([[self.robot.start, self.robot.stop]]), np.array([box])
+        self._obs = np.zeros((1, self.obs_dim))
+        self._com = np.zeros((1, 4))
 
-    def coms(self, which: str) -> tuple[float, float, float]:
-        """Robot COM x, package COM x and y (NaN without a package) at a snapshot."""
-        pos, _ = self.sim.snapshot(which)
-        return self.coms_from(pos)
+    def observe_com(self) -> tuple[np.ndarray, tuple[float, float, float], np.ndarray]:
+        """Observation (float64, clipped to the observation bounds), the COMs used by the
+        rewards and the robot COM (x, y), at the current snapshot."""
+        pos, vel = self.sim.snapshot("current")
+        init, _ = self.sim.snapshot("initial")
+        _observe.observe(
+            pos,
+            vel,
+            init,
+            self.ranges[0],
+            self.ranges[1],
+            np.array([self.kind]),
+            np.zeros(1, dtype=np.int64),
+            self._obs,
+            self._com,
+            OBS_BOUND,
+        )
+        c = self._com[0]
+        return self._obs[0].copy(), (c[0], c[2], c[3]), c[:2].copy()
 
-    def coms_from(self, pos: np.ndarray) -> tuple[float, float, float]:
-        """As :meth:`coms`, from a snapshot array of positions."""
-        rx = float(pos[self.robot].mean(axis=0)[0])
-        if self.box is None:
-            return rx, np.nan, np.nan
-        b = pos[self.box].mean(axis=0)
-        return rx, float(b[0]), float(b[1])
+    def coms(self, which: str = "current") -> tuple[float, float, float]:
+        """Robot COM x, package COM x and y (NaN without a package) at the current snapshot."""
+        return self.observe_com()[1]
 
     def observe(self) -> np.ndarray:
-        """The task's observation vector (float64) at the current snapshot."""
-        return self.observe_from(*self.sim.snapshot("current"))
-
-    def observe_from(self, pos: np.ndarray, vel: np.ndarray) -> np.ndarray:
-        """As :meth:`observe`, from snapshot arrays of positions and velocities."""
-        p, v = pos[self.robot], vel[self.robot]
-        com = p.mean(axis=0)
-        rel = p - com
-        head = [v.mean(axis=0)]
-        if self.box is not None:
-            bp, bv = pos[self.box], vel[self.box]
-            head += [bp.mean(axis=0) - com, bv.mean(axis=0)]
-        elif self.task.orientation:
-            head.append([vs.orientation(p, self._initial)])
-        return np.concatenate([*head, rel[:, 0], rel[:, 1]])
+        """The task's observation vector at the current snapshot."""
+        return self.observe_com()[0]
 
     def reward(
         self, before: tuple[float, float, float], after: tuple[float, float, float]
@@ -108,10 +116,10 @@ class Tracker:
             return r
         return rx1 - rx0
 
-    def info(self, after: tuple[float, float, float], unstable: bool) -> dict:
+    def info(self, unstable: bool) -> dict:
         """Extras for ``info``: robot COM, package COM (if any), whether it was unstable."""
-        pos, _ = self.sim.snapshot("current")
-        out = {"robot_com": pos[self.robot].mean(axis=0), "unstable": bool(unstable)}
+        c = self._com[0]
+        out = {"robot_com": c[:2].copy(), "unstable": bool(unstable)}
         if self.box is not None:
-            out["package_com"] = pos[self.box].mean(axis=0)
+            out["package_com"] = c[2:].copy()
         return out

@@ -13,7 +13,7 @@ from voxelgym import _tasks
 from voxelgym.render import Camera, render_world
 
 ACTION_LOW, ACTION_HIGH = 0.6, 1.6
-OBS_BOUND = 100.0
+OBS_BOUND = _tasks.OBS_BOUND
 
 
 def check_action(action: ArrayLike, n: int) -> np.ndarray:
@@ -67,25 +67,25 @@ class VoxelEnv(gym.Env):
         )
         self.render_mode = render_mode
         self.camera = Camera()
-
-    def _obs(self) -> np.ndarray:
-        return np.clip(self.tracker.observe(), -OBS_BOUND, OBS_BOUND).astype(np.float32)
+        self._coms = self.tracker.coms()
 
     def reset(self, *, seed: int | None = None, options: dict | None = None):
         """Back to the initial state (the tasks are deterministic: ``seed`` only seeds
         ``self.np_random``)."""
         super().reset(seed=seed)
         self.sim.reset()
-        return self._obs(), self.tracker.info(self.tracker.coms("current"), False)
+        obs, self._coms, _ = self.tracker.observe_com()
+        return obs.astype(np.float32), self.tracker.info(False)
 
     def step(self, action: ArrayLike):
         """One env step: 30 substeps of 1e-4 s with the given target length fractions."""
         a = check_action(action, self.n_actuators)
         if self.action_shift:
             a = a + 1.0
-        before = self.tracker.coms("current")
+        before = self._coms
         unstable = bool(self.sim.step(a[None])[0])
-        after = self.tracker.coms("current")
+        obs, after, _ = self.tracker.observe_com()
+        self._coms = after
         reward = self.tracker.reward(before, after)
         terminated = unstable
         if unstable:
@@ -93,7 +93,8 @@ class VoxelEnv(gym.Env):
         if after[0] > self.task.goal_x:
             reward += _tasks.GOAL_BONUS
             terminated = True
-        return self._obs(), float(reward), terminated, False, self.tracker.info(after, unstable)
+        info = self.tracker.info(unstable)
+        return obs.astype(np.float32), float(reward), terminated, False, info
 
     def render(self) -> np.ndarray | None:
         """An RGB frame ``(H, W, 3)`` uint8 following the robot, when ``render_mode`` is set."""

@@ -12,7 +12,7 @@ from gymnasium.vector.utils import batch_space
 from numpy.typing import ArrayLike
 
 import voxelsim as vs
-from voxelgym import _tasks
+from voxelgym import _observe, _tasks
 from voxelgym.envs import ACTION_HIGH, ACTION_LOW, OBS_BOUND, build_task_world
 from voxelgym.render import Camera, render_world
 
@@ -90,33 +90,41 @@ class VoxelVectorEnv(VectorEnv):
         ) and all(c is None for c in conns)
         self._elapsed = np.zeros(n, dtype=np.int64)
         self._needs_reset = np.zeros(n, dtype=bool)
-        self._obs = np.zeros((n, d), dtype=np.float32)
+        self._obs = np.zeros((n, d), dtype=np.float64)
+        self._com = np.zeros((n, 4))
         self._has_box = np.array([t.box is not None for t in self.trackers])
+        self._robot = np.concatenate([t.ranges[0] for t in self.trackers])
+        self._box = np.concatenate([t.ranges[1] for t in self.trackers])
+        self._kind = np.array([t.kind for t in self.trackers])
         self.camera = Camera()
 
     # -- helpers
     def _observe(self, envs: np.ndarray) -> None:
+        """Observations and COMs of ``envs`` at the current snapshot, in one kernel call."""
         pos, vel = self.sim.snapshot("current")
-        for i in envs:
-            o = self.trackers[i].observe_from(pos, vel)
-            self._obs[i, : o.size] = np.clip(o, -OBS_BOUND, OBS_BOUND)
+        init, _ = self.sim.snapshot("initial")
+        _observe.observe(
+            pos,
+            vel,
+            init,
+            self._robot,
+            self._box,
+            self._kind,
+            np.asarray(envs, dtype=np.int64),
+            self._obs,
+            self._com,
+            OBS_BOUND,
+        )
 
     def _infos(self, unstable: np.ndarray) -> dict:
-        n = self.num_envs
-        pos, _ = self.sim.snapshot("current")
-        robot = np.stack([pos[t.robot].mean(axis=0) for t in self.trackers])
-        box = np.full((n, 2), np.nan)
-        has_box = self._has_box
-        for i in np.flatnonzero(has_box):
-            box[i] = pos[self.trackers[i].box].mean(axis=0)
-        every = np.ones(n, dtype=bool)
+        every = np.ones(self.num_envs, dtype=bool)
         return {
-            "robot_com": robot,
+            "robot_com": self._com[:, :2].copy(),
             "_robot_com": every,
             "unstable": unstable.copy(),
             "_unstable": every,
-            "package_com": box,
-            "_package_com": has_box,
+            "package_com": np.where(self._has_box[:, None], self._com[:, 2:], np.nan),
+            "_package_com": self._has_box.copy(),
         }
 
     # -- gymnasium API
@@ -134,7 +142,7 @@ class VoxelVectorEnv(VectorEnv):
         self._elapsed[mask] = 0
         self._needs_reset[mask] = False
         self._observe(np.flatnonzero(mask))
-        return self._obs.copy(), self._infos(np.zeros(self.num_envs, dtype=bool))
+        return self._obs.astype(np.float32), self._infos(np.zeros(self.num_envs, dtype=bool))
 
     def step(self, actions: ArrayLike):
         """Step all envs (autoresetting those whose episode ended at the previous step)."""
@@ -161,13 +169,13 @@ class VoxelVectorEnv(VectorEnv):
             self.sim.reset(resetting)
             self._elapsed[resetting] = 0
         idx = np.flatnonzero(stepping)
-        pos, _ = self.sim.snapshot("current")  # a view: read "before" now, "after" below
-        before = [self.trackers[i].coms_from(pos) for i in idx]
+        before = self._com.copy()  # COMs of the current snapshot, from the last observation
         unstable = self.sim.step(acts, active=stepping)
-        for k, i in enumerate(idx):
+        self._observe(np.arange(n))
+        for i in idx:
             t = self.trackers[i]
-            after = t.coms_from(pos)
-            r = t.reward(before[k], after)
+            after = (self._com[i, 0], self._com[i, 2], self._com[i, 3])
+            r = t.reward((before[i, 0], before[i, 2], before[i, 3]), after)
             if unstable[i]:
                 r -= _tasks.UNSTABLE_PENALTY
                 terminated[i] = True
@@ -180,8 +188,7 @@ class VoxelVectorEnv(VectorEnv):
             stepping
         ]
         self._needs_reset = terminated | truncated
-        self._observe(np.arange(n))
-        return self._obs.copy(), rewards, terminated, truncated, self._infos(unstable)
+        return self._obs.astype(np.float32), rewards, terminated, truncated, self._infos(unstable)
 
     def render(self) -> tuple[np.ndarray, ...] | None:
         """One RGB frame per env when ``render_mode="rgb_array"``."""
