@@ -83,3 +83,10 @@ def observe(pos, vel, init, robot, box, kind, envs, obs, com, bound):
         for p in range(n):
             obs[i, h + p] = min(max(pos[lo + p, 0] - rx, -bound), bound)
             obs[i, h + n + p] = min(max(pos[lo + p, 1] - ry, -bound), bound)
+
+
+def observe_worlds(sim, robot, box, kind, envs, obs, com, bound) -> None:
+    """Run :func:`observe` for worlds ``envs`` of ``sim`` at its current snapshot."""
+    pos, vel = sim.snapshot("current")
+    init, _ = sim.snapshot("initial")
+    observe(pos, vel, init, robot, box, kind, np.asarray(envs, dtype=np.int64), obs, com, bound)

@@ -68,28 +68,19 @@ class Tracker:
         self.ranges = np.array([[self.robot.start, self.robot.stop]]), np.array([box])
         self._obs = np.zeros((1, self.obs_dim))
         self._com = np.zeros((1, 4))
+        self._kind, self._one = np.array([self.kind]), np.zeros(1, dtype=np.int64)
 
     def observe_com(self) -> tuple[np.ndarray, tuple[float, float, float], np.ndarray]:
         """Observation (float64, clipped to the observation bounds), the COMs used by the
         rewards and the robot COM (x, y), at the current snapshot."""
-        pos, vel = self.sim.snapshot("current")
-        init, _ = self.sim.snapshot("initial")
-        _observe.observe(
-            pos,
-            vel,
-            init,
-            self.ranges[0],
-            self.ranges[1],
-            np.array([self.kind]),
-            np.zeros(1, dtype=np.int64),
-            self._obs,
-            self._com,
-            OBS_BOUND,
+        robot, box = self.ranges
+        _observe.observe_worlds(
+            self.sim, robot, box, self._kind, self._one, self._obs, self._com, OBS_BOUND
         )
         c = self._com[0]
         return self._obs[0].copy(), (c[0], c[2], c[3]), c[:2].copy()
 
-    def coms(self, which: str = "current") -> tuple[float, float, float]:
+    def coms(self) -> tuple[float, float, float]:
         """Robot COM x, package COM x and y (NaN without a package) at the current snapshot."""
         return self.observe_com()[1]
 

@@ -101,19 +101,8 @@ class VoxelVectorEnv(VectorEnv):
     # -- helpers
     def _observe(self, envs: np.ndarray) -> None:
         """Observations and COMs of ``envs`` at the current snapshot, in one kernel call."""
-        pos, vel = self.sim.snapshot("current")
-        init, _ = self.sim.snapshot("initial")
-        _observe.observe(
-            pos,
-            vel,
-            init,
-            self._robot,
-            self._box,
-            self._kind,
-            np.asarray(envs, dtype=np.int64),
-            self._obs,
-            self._com,
-            OBS_BOUND,
+        _observe.observe_worlds(
+            self.sim, self._robot, self._box, self._kind, envs, self._obs, self._com, OBS_BOUND
         )
 
     def _infos(self, unstable: np.ndarray) -> dict:
