@@ -96,3 +96,40 @@ def test_env_size_mismatch_is_reported():
     env, ev = pl.PointMassVectorEnv([(3, 1)] * 3), pl.PointMassVectorEnv([(3, 1)])
     with pytest.raises(ValueError, match="need 4"):
         pl.Trainer(env, ev, CFG)
+
+
+def test_members_move_between_populations():
+    """A member taken out of one population and put into another (next to a new member)
+    continues as it would alone after a restart: offspring in, dead members out."""
+    dims = [(3, 1), (2, 2)]
+    first = trainer(dims, seed=20)
+    first.train(3)
+    survivor = first.member_state(1)
+    # next generation: the survivor (2, 2) and a new member (3, 3), at different iterations
+    nxt = trainer([(2, 2), (3, 3)], seed=40)
+    nxt.load_member(0, survivor)
+    assert nxt.iteration.tolist() == [3, 0]
+    # reference: the same member alone, saved after 3 iterations and restarted
+    alone = trainer([(2, 2)], seed=21)
+    alone.train(3)
+    restarted = trainer([(2, 2)], seed=99)
+    restarted.load_member(0, alone.member_state(0))
+    for n, p in params(restarted).items():
+        q = params(nxt)[n][0:1]
+        sl = tuple(slice(0, s) for s in p.shape)
+        torch.testing.assert_close(q[sl], p, rtol=1e-5, atol=1e-6)
+    nxt.restart()
+    restarted.restart()
+    nxt.train(2)
+    restarted.train(2)
+    for n, p in params(restarted).items():
+        q = params(nxt)[n][0:1]
+        sl = tuple(slice(0, s) for s in p.shape)
+        torch.testing.assert_close(q[sl], p, rtol=1e-5, atol=1e-6)
+    assert nxt.iteration.tolist() == [5, 2]
+    assert [i for i, _ in nxt.curves[0]] == [i for i, _ in restarted.curves[0]]
+    np.testing.assert_allclose(
+        [r for _, r in nxt.curves[0]], [r for _, r in restarted.curves[0]], rtol=1e-5
+    )
+    with pytest.raises(ValueError, match="slot 1"):
+        nxt.load_member(1, survivor)

@@ -189,6 +189,12 @@ class PopulationTrainer:
         self._update_obs_rms(raw)
         return raw
 
+    def restart(self) -> None:
+        """Reset every training env (fresh episodes; the reset observations enter the
+        normalisation statistics, as at the start). Call it after loading member states."""
+        self.returns[:] = 0.0
+        self._obs = self._reset_envs()
+
     # ------------------------------------------------------------------ training
     def _lr(self) -> np.ndarray:
         c = self.config
@@ -401,8 +407,74 @@ class PopulationTrainer:
         self.curves = [[(int(i), float(r)) for i, r in c] for c in state["curves"]]
         for g, s in zip(self.gens, state["generators"], strict=True):
             g.set_state(s)
-        raw, _ = self.env.reset(seed=int(self.seeds[0]))
-        self._obs = np.asarray(raw, dtype=np.float64)
+        self.restart()
+
+    def member_state(self, k: int) -> dict:
+        """Controller ``k`` alone: its unpadded parameters and Adam moments, step counts,
+        normalisation statistics, curve and RNG state, to move it into another population."""
+        d, a = int(self.obs_dims[k]), int(self.action_dims[k])
+
+        def cut(name: str, t: torch.Tensor) -> torch.Tensor:
+            t = t[k].detach().clone()
+            if name in ("a1", "c1"):
+                t = t[:d]
+            if name in ("am", "abm", "logstd"):
+                t = t[..., :a]
+            return t
+
+        return {
+            "format": CHECKPOINT_FORMAT + "/member",
+            "key": self.keys[k],
+            "obs_dim": d,
+            "action_dim": a,
+            "config": self.config.__dict__.copy(),
+            "params": {n: cut(n, p) for n, p in self.params.items()},
+            "adam_m": {n: cut(n, t) for n, t in self.adam_m.items()},
+            "adam_v": {n: cut(n, t) for n, t in self.adam_v.items()},
+            "adam_step": int(self.adam_step[k]),
+            "obs_rms": self.obs_rms[k].state_dict(),
+            "ret_rms": self.ret_rms[k].state_dict(),
+            "iteration": int(self.iteration[k]),
+            "episodes": int(self.episodes[k]),
+            "curve": list(self.curves[k]),
+            "generator": self.gens[k].get_state(),
+        }
+
+    def load_member(self, k: int, state: dict) -> None:
+        """Put a :meth:`member_state` into slot ``k`` (same key, sizes and config); call
+        :meth:`restart` once all slots are filled, so that every env starts a fresh episode."""
+        if not isinstance(state, dict) or state.get("format") != CHECKPOINT_FORMAT + "/member":
+            raise ValueError("not a ppo-lite member state")
+        if state["key"] != self.keys[k]:
+            raise ValueError(f"member state is for {state['key']!r}, slot {k} is {self.keys[k]!r}")
+        if (state["obs_dim"], state["action_dim"]) != (self.obs_dims[k], self.action_dims[k]):
+            raise ValueError("member state sizes do not match this slot's env")
+        if state["config"] != self.config.__dict__:
+            raise ValueError("member state was written with a different PPOConfig")
+        d, a = state["obs_dim"], state["action_dim"]
+
+        def put(name: str, dst: torch.Tensor, src: torch.Tensor) -> None:
+            view = dst[k]
+            if name in ("a1", "c1"):
+                view = view[:d]
+            if name in ("am", "abm", "logstd"):
+                view = view[..., :a]
+            view.copy_(src)
+
+        with torch.no_grad():
+            for n, p in self.params.items():
+                put(n, p, state["params"][n])
+            for n in self.params:
+                put(n, self.adam_m[n], state["adam_m"][n])
+                put(n, self.adam_v[n], state["adam_v"][n])
+        self.adam_step[k] = state["adam_step"]
+        self.obs_rms[k].load_state_dict(state["obs_rms"])
+        self.ret_rms[k].load_state_dict(state["ret_rms"])
+        self.iteration[k] = state["iteration"]
+        self.episodes[k] = state["episodes"]
+        self.curves[k] = [(int(i), float(r)) for i, r in state["curve"]]
+        self.gens[k].set_state(state["generator"])
+        self.returns[k] = 0.0
 
     def save(self, path: str | Path) -> None:
         """Write a checkpoint file (atomic: a temporary file renamed into place)."""
