@@ -84,10 +84,6 @@ class Tracker:
         """Robot COM x, package COM x and y (NaN without a package) at the current snapshot."""
         return self.observe_com()[1]
 
-    def observe(self) -> np.ndarray:
-        """The task's observation vector at the current snapshot."""
-        return self.observe_com()[0]
-
     def reward(
         self, before: tuple[float, float, float], after: tuple[float, float, float]
     ) -> float:

@@ -24,15 +24,13 @@ class Topology(NamedTuple):
     """Constant arrays of a batch (global indices)."""
 
     fixed: np.ndarray  # (P,) bool
-    dynamic: np.ndarray  # (P,) bool
     spr_a: np.ndarray  # (S,)
     spr_b: np.ndarray
     rest0: np.ndarray
-    stiff: np.ndarray
     w_pt: np.ndarray  # (B+1,) offsets into points
     w_dyn: np.ndarray  # (B+1,) offsets into dyn_pts
     dyn_pts: np.ndarray
-    w_aspr: np.ndarray  # (B+1,) offsets into act_spr_idx (springs touching a dynamic point)
+    w_aspr: np.ndarray  # (B+1,) offsets into aspr (springs touching a dynamic point)
     aspr: np.ndarray
     w_rig: np.ndarray  # (B+1,) offsets into rig_cells
     rig_cells: np.ndarray
@@ -75,7 +73,7 @@ class State(NamedTuple):
     pos_last: np.ndarray
     u: np.ndarray  # true (finite-difference) velocity
     goal: np.ndarray  # (S,)
-    rest: np.ndarray  # (S,) current rest lengths, in ``aspr`` order (springs touching dynamics)
+    rest: np.ndarray  # current rest lengths, one per entry of ``aspr`` (same order)
     coll: np.ndarray  # (P, 2) collision forces of the substep
     xs: np.ndarray  # (P, 2) RK4 stage state and scratch
     vs: np.ndarray
@@ -105,7 +103,7 @@ def _offsets(counts: Sequence[int]) -> np.ndarray:
 
 def pack(models: Sequence[WorldModel]) -> Topology:
     """Concatenate ``models`` into one :class:`Topology`."""
-    fixed, dynamic, spr_a, spr_b, rest0, stiff = [], [], [], [], [], []
+    fixed, spr_a, spr_b, rest0, stiff = [], [], [], [], []
     dyn_pts, aspr, rig_cells, act_springs, act_count, touched = [], [], [], [], [], []
     obj_robot, obj_static, surf_cells, gx, gy, oh, ow, luts = [], [], [], [], [], [], [], []
     corners, sides, surface, ends, rc, cstatic = [], [], [], [], [], []
@@ -123,7 +121,6 @@ def pack(models: Sequence[WorldModel]) -> Topology:
         dyn[m.cell_corners[rigid].ravel()] = True
         spring_dyn = dyn[a] | dyn[b]
         fixed.append(m.fixed)
-        dynamic.append(dyn)
         spr_a.append(a + n_pt)
         spr_b.append(b + n_pt)
         rest0.append(m.rest0)
@@ -197,11 +194,9 @@ def pack(models: Sequence[WorldModel]) -> Topology:
 
     return Topology(
         fixed=cat(fixed, bool),
-        dynamic=cat(dynamic, bool),
         spr_a=cat(spr_a, np.int64),
         spr_b=cat(spr_b, np.int64),
         rest0=cat(rest0, np.float64),
-        stiff=cat(stiff, np.float64),
         w_pt=_offsets(counts["pt"]),
         w_dyn=_offsets(counts["dyn"]),
         dyn_pts=cat(dyn_pts, np.int64),
