@@ -9,9 +9,11 @@ import ppo_lite as pl
 CFG = pl.PPOConfig(eval_interval=2, num_steps=32, action_shift=False)
 
 
-def trainer(dims=((3, 1),), seed=0, cfg=CFG):
-    env = pl.PointMassVectorEnv([d for d in dims for _ in range(cfg.num_envs)], horizon=20)
-    ev = pl.PointMassVectorEnv(list(dims), horizon=20)
+def trainer(dims=((3, 1),), seed=0, cfg=CFG, pad_to=None):
+    env = pl.PointMassVectorEnv(
+        [d for d in dims for _ in range(cfg.num_envs)], horizon=20, pad_to=pad_to
+    )
+    ev = pl.PointMassVectorEnv(list(dims), horizon=20, pad_to=pad_to)
     return pl.PopulationTrainer(
         env,
         ev,
@@ -70,6 +72,19 @@ def test_population_equals_each_controller_alone():
         np.testing.assert_allclose(
             [r for _, r in alone.curves[0]], [r for _, r in together.curves[k]], rtol=1e-5
         )
+
+
+def test_same_padding_makes_batched_equal_alone_bit_for_bit():
+    """With one padded shape, nothing a controller computes depends on its batch-mates."""
+    dims = [(3, 1), (2, 2), (3, 3)]
+    together = trainer(dims, seed=10, pad_to=(3, 3))
+    together.train(4)
+    for k, d in enumerate(dims):
+        alone = trainer([d], seed=10 + k, pad_to=(3, 3))
+        alone.train(4)
+        for n, p in params(alone).items():
+            assert torch.equal(params(together)[n][k : k + 1], p), n
+        assert alone.curves[0] == together.curves[k]
 
 
 def test_checkpoint_round_trip_and_errors(tmp_path):

@@ -82,3 +82,28 @@ def test_vector_env_validates_input():
         env.step(bad)
     with pytest.raises(ValueError, match="2 bodies but 1 tasks"):
         voxelgym.VoxelVectorEnv(BODIES[:2], ["Walker-v0"])
+
+
+def test_pad_to_a_fixed_size_changes_nothing_but_the_padding():
+    bodies = BODIES[:2]
+    pad = voxelgym.max_dims("Carrier-v0")
+    assert pad == (78, 25)  # full 5x5 grid: 36 points, 25 actuators
+    plain = voxelgym.VoxelVectorEnv(bodies, "Carrier-v0")
+    padded = voxelgym.VoxelVectorEnv(bodies, "Carrier-v0", pad_to=pad)
+    assert padded.single_observation_space.shape == (78,)
+    assert padded.single_action_space.shape == (25,)
+    d, m = plain.single_observation_space.shape[0], plain.single_action_space.shape[0]
+    o1, _ = plain.reset(seed=0)
+    o2, _ = padded.reset(seed=0)
+    np.testing.assert_array_equal(o2[:, :d], o1)
+    assert not o2[:, d:].any()
+    rng = np.random.default_rng(0)
+    for _ in range(5):
+        a = rng.uniform(0.6, 1.6, (2, m))
+        wide = np.concatenate([a, np.full((2, 25 - m), np.nan)], axis=1)  # padding is ignored
+        r1 = plain.step(a)
+        r2 = padded.step(wide)
+        np.testing.assert_array_equal(r2[0][:, :d], r1[0])
+        np.testing.assert_array_equal(r2[1], r1[1])
+    with pytest.raises(ValueError, match="smaller than the bodies need"):
+        voxelgym.VoxelVectorEnv(bodies, "Carrier-v0", pad_to=(10, 2))

@@ -249,17 +249,26 @@ class FitControl(Schedule):
         asked = evolver.ask()
         record = GenerationRecord(self.name)
         budgets = _Budgets(trainer, self.trained)
-        final: dict = {}
-        for m in self._trainable(evolver, asked):
-            C = max(self.min_budget, min(self.trained.get(m, 0), self.max_budget))
-            budgets.train([m], C)
-            while C < self.max_budget:
+        # Every member's decisions depend only on its own curve; members still improving
+        # train together, one round of increments at a time (one batched call per budget).
+        final = {
+            m: max(self.min_budget, min(self.trained.get(m, 0), self.max_budget))
+            for m in self._trainable(evolver, asked)
+        }
+        active = list(final)
+        while active:
+            for C in sorted({final[m] for m in active}):
+                budgets.train([m for m in active if final[m] == C], C)
+            still = []
+            for m in active:
+                C = final[m]
+                if C >= self.max_budget:
+                    continue
                 gain = fitness_at(trainer, m, C) - fitness_at(trainer, m, C - self.increment)
-                if not gain > self.delta:
-                    break
-                C = min(C + self.increment, self.max_budget)
-                budgets.train([m], C)
-            final[m] = C
+                if gain > self.delta:
+                    final[m] = min(C + self.increment, self.max_budget)
+                    still.append(m)
+            active = still
         for m in evolver.members:
             final.setdefault(m.id, self.trained.get(m.id, self.min_budget))
         fitness = self._fitness(trainer, evolver, lambda m: final[m])

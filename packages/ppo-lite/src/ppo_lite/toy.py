@@ -22,12 +22,21 @@ class PointMassVectorEnv(VectorEnv):
     Supports ``reset(options={"reset_mask": mask})``.
     """
 
-    def __init__(self, dims: Sequence[tuple[int, int]], horizon: int = 50, dt: float = 0.1):
+    def __init__(
+        self,
+        dims: Sequence[tuple[int, int]],
+        horizon: int = 50,
+        dt: float = 0.1,
+        pad_to: tuple[int, int] | None = None,
+    ):
         super().__init__()
         self.num_envs = len(dims)
         self.obs_dims = np.array([d for d, _ in dims])
         self.action_dims = np.array([a for _, a in dims])
         D, A = int(self.obs_dims.max()), int(self.action_dims.max())
+        if pad_to is not None:  # pad observations and actions to fixed sizes
+            D, A = max(D, int(pad_to[0])), max(A, int(pad_to[1]))
+        self._D = D
         self.single_observation_space = gym.spaces.Box(-10, 10, (D,), np.float32)
         self.single_action_space = gym.spaces.Box(-1, 1, (A,), np.float32)
         self.observation_space = batch_space(self.single_observation_space, self.num_envs)
@@ -39,7 +48,7 @@ class PointMassVectorEnv(VectorEnv):
         self._amask = np.arange(A)[None] < self.action_dims[:, None]
 
     def _obs(self) -> np.ndarray:
-        out = np.zeros((self.num_envs, int(self.obs_dims.max())), dtype=np.float32)
+        out = np.zeros((self.num_envs, self._D), dtype=np.float32)
         full = np.stack([self.x, self.v, 1.0 - self.x], axis=1)
         for i, d in enumerate(self.obs_dims):
             out[i, : min(d, 3)] = full[i, : min(d, 3)]

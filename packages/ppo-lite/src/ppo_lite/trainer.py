@@ -151,7 +151,9 @@ class PopulationTrainer:
         mean = torch.bmm(h, p["am"]) + p["abm"]
         v = torch.tanh(torch.bmm(obs, p["c1"]) + p["cb1"])
         v = torch.tanh(torch.bmm(v, p["c2"]) + p["cb2"])
-        value = (torch.bmm(v, p["co"]) + p["cbo"])[..., 0]
+        # The width-1 value head as multiply-and-sum: torch's bmm takes a matrix-vector path
+        # for it whose rounding depends on K, and a controller must not depend on its batch.
+        value = (v * p["co"].transpose(1, 2)).sum(-1) + p["cbo"][..., 0]
         return mean, p["logstd"], value
 
     def _log_prob_entropy(self, mean, logstd, actions):
@@ -336,14 +338,22 @@ class PopulationTrainer:
         total = np.zeros(self.K)
         running = np.ones(self.K, dtype=bool)
         while running.any():
-            obs = self._normalize(np.asarray(raw, dtype=np.float64))
-            with torch.no_grad():
-                mean = self._actor_critic(obs)[0][:, 0, :]
-            mean = torch.where(self.act_mask, mean, 0.0)
-            raw, rew, term, trunc, _ = self.eval_env.step(mean.double().numpy())
+            raw, rew, term, trunc, _ = self.eval_env.step(self.act(raw))
             total += np.where(running, rew, 0.0)
             running &= ~np.logical_or(term, trunc)
         return total
+
+    def act(self, raw_obs: np.ndarray) -> np.ndarray:
+        """Deterministic actions (Gaussian means, padding zeroed) for one raw observation per
+        controller, ``(K, D)`` -> ``(K, A)`` float64, with frozen normalisation statistics."""
+        raw = np.asarray(raw_obs, dtype=np.float64)
+        if raw.shape != (self.K, self.D):
+            raise ValueError(
+                f"act() needs observations of shape {(self.K, self.D)}, got {raw.shape}"
+            )
+        with torch.no_grad():
+            mean = self._actor_critic(self._normalize(raw))[0][:, 0, :]
+        return torch.where(self.act_mask, mean, 0.0).double().numpy()
 
     # ------------------------------------------------------------------ results
     def fitness(self, k: int = 0) -> float:

@@ -38,6 +38,15 @@ def env_id(task_name: str) -> str:
     return f"{NAMESPACE}/{task_name}"
 
 
+def max_dims(task_name: str, shape: tuple[int, int] = (5, 5)) -> tuple[int, int]:
+    """Largest ``(observation size, action size)`` of any body of ``shape`` on a task: those
+    of the full grid of actuators (most points, most actuators)."""
+    import numpy as np
+
+    env = VoxelVectorEnv([np.full(shape, 4)], task_name)
+    return int(env.obs_dims[0]), int(env.action_dims[0])
+
+
 register_envs()
 
 __all__ = [
@@ -51,6 +60,7 @@ __all__ = [
     "WalkerEnv",
     "__version__",
     "env_id",
+    "max_dims",
     "register_envs",
     "render_world",
     "save_animation",

@@ -26,6 +26,9 @@ class VoxelVectorEnv(VectorEnv):
         connections: ``None`` (full connectivity) or one connection list (or None) per env.
         max_episode_steps: Truncation limit, as the registered single envs (500).
         action_shift: The v1 "+1" action convention (see the single envs).
+        render_mode: ``"rgb_array"`` for :meth:`render`.
+        pad_to: ``(obs_size, action_size)`` to pad to instead of the largest env (e.g.
+            :func:`voxelgym.max_dims`), so that batches of different bodies share one shape.
 
     When every env has the same body and task, ``single_observation_space`` and
     ``single_action_space`` are the single env's spaces. Otherwise observations and actions
@@ -48,6 +51,7 @@ class VoxelVectorEnv(VectorEnv):
         max_episode_steps: int = 500,
         action_shift: bool = False,
         render_mode: str | None = None,
+        pad_to: tuple[int, int] | None = None,
     ) -> None:
         super().__init__()
         n = len(bodies)
@@ -74,6 +78,12 @@ class VoxelVectorEnv(VectorEnv):
         self.obs_dims = np.array([t.obs_dim for t in self.trackers])
         self.action_dims = self.sim.n_actuators.copy()
         d, m = int(self.obs_dims.max()), int(self.action_dims.max())
+        if pad_to is not None:
+            if pad_to[0] < d or pad_to[1] < m:
+                raise ValueError(
+                    f"pad_to {tuple(pad_to)} is smaller than the bodies need {(d, m)}"
+                )
+            d, m = int(pad_to[0]), int(pad_to[1])
         self.obs_mask = np.arange(d)[None, :] < self.obs_dims[:, None]
         self.action_mask = np.arange(m)[None, :] < self.action_dims[:, None]
         shift = 1.0 if self.action_shift else 0.0
@@ -159,7 +169,7 @@ class VoxelVectorEnv(VectorEnv):
             self._elapsed[resetting] = 0
         idx = np.flatnonzero(stepping)
         before = self._com.copy()  # COMs of the current snapshot, from the last observation
-        unstable = self.sim.step(acts, active=stepping)
+        unstable = self.sim.step(acts[:, : self.sim.max_actuators], active=stepping)
         self._observe(np.arange(n))
         for i in idx:
             t = self.trackers[i]
