@@ -88,3 +88,31 @@ def test_examples_run(script):
     )
     assert done.returncode == 0, done.stderr
     assert done.stdout.strip(), f"{script.name} printed nothing"
+
+
+def test_readme_main_command_installs_every_package_and_runs_the_quick_preset():
+    main = [c for c in readme_commands() if "codesign run" in c]
+    assert main == [
+        "python -m pip install -c constraints.txt -r requirements.txt"
+        " && codesign run --preset quick"
+    ]
+    listed = [
+        line.strip()
+        for line in (ROOT / "requirements.txt").read_text().splitlines()
+        if line.strip() and not line.startswith("#")
+    ]
+    assert sorted(listed) == sorted(f"./packages/{p.name}" for p in PACKAGE_DIRS)
+
+
+def test_quick_preset_runs_through_the_installed_command(tmp_path):
+    script = Path(sys.executable).parent / "codesign"
+    out = tmp_path / "quick"
+    done = subprocess.run(
+        [str(script), "run", "--preset", "quick", "--out", str(out), "--quiet"],
+        capture_output=True,
+        text=True,
+        timeout=900,
+    )
+    assert done.returncode == 0, done.stderr
+    assert f"results: {out}/run.sqlite" in done.stdout
+    assert (out / "run.sqlite").is_file()

@@ -1,0 +1,264 @@
+"""The paper's analyses of run folders, as numbers (figures are drawn in :mod:`report`).
+
+Terms: a body's *fitness* is what selection saw (best evaluation return up to its budget,
+under the run's schedule); its *true potential* is its best evaluation return when retrained
+from scratch with strong control (``codesign reevaluate``); *MI* is the fitted ``alpha`` of
+``A tanh(alpha C / C*)``: from the strong-control curve when the body was re-evaluated, else
+from its curve in the run. Every function says what it returns when the data is missing
+instead of failing.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+
+import numpy as np
+from scipy import stats
+
+import morph_evolve as me
+from codesign.config import RunConfig
+from codesign.store import RunStore
+
+
+@dataclass
+class RunData:
+    """Everything the analyses read from one run folder."""
+
+    folder: str
+    config: RunConfig
+    bodies: dict[int, dict]
+    evaluations: list[dict]
+    generations: dict[int, dict]
+    curves: dict[int, list]
+    reeval_curves: dict[int, list]
+    episodes: list[dict]
+    reeval: dict[int, dict]
+    final: dict[int, dict] = field(default_factory=dict)  # last evaluation row per body
+
+    @property
+    def group(self) -> tuple[str, str]:
+        return (self.config.task, self.config.schedule)
+
+    def true_potential(self, body: int) -> float:
+        r = self.reeval.get(body)
+        return r["fitness"] if r else math.nan
+
+    def mi(self, body: int) -> float:
+        """Strong-control alpha when re-evaluated, else the alpha of the run's last fit."""
+        r = self.reeval.get(body)
+        if r is not None and math.isfinite(r["alpha"]):
+            return r["alpha"]
+        return self.final[body]["alpha"] if body in self.final else math.nan
+
+
+def load(folder) -> RunData:
+    with RunStore.open(folder) as s:
+        data = RunData(
+            folder=str(folder),
+            config=s.config,
+            bodies=s.bodies(),
+            evaluations=s.evaluations(),
+            generations=s.generations(),
+            curves=s.curves("run"),
+            reeval_curves=s.curves("reeval"),
+            episodes=s.episodes("run"),
+            reeval=s.reevaluations(),
+        )
+    for row in data.evaluations:
+        data.final[row["body_id"]] = row
+    return data
+
+
+def group_runs(runs: Sequence[RunData]) -> dict[tuple[str, str], list[RunData]]:
+    """Runs by (task, schedule), in first-seen order; seeds of one setting are one group."""
+    out: dict[tuple[str, str], list[RunData]] = {}
+    for r in runs:
+        out.setdefault(r.group, []).append(r)
+    return out
+
+
+def spearman(x: Sequence[float], y: Sequence[float]) -> tuple[float, float, int]:
+    """Spearman's rho, its two-sided p-value and n over finite pairs (NaN when n < 3)."""
+    x, y = np.asarray(x, float), np.asarray(y, float)
+    ok = np.isfinite(x) & np.isfinite(y)
+    n = int(ok.sum())
+    if n < 3 or np.ptp(x[ok]) == 0 or np.ptp(y[ok]) == 0:
+        return math.nan, math.nan, n
+    res = stats.spearmanr(x[ok], y[ok])
+    return float(res.statistic), float(res.pvalue), n
+
+
+def mi_vs_potential(run: RunData) -> dict:
+    """MI and true potential of the re-evaluated (high-performing) bodies, with Spearman."""
+    ids = sorted(run.reeval)
+    x = [run.mi(b) for b in ids]
+    y = [run.true_potential(b) for b in ids]
+    rho, p, n = spearman(x, y)
+    return {"ids": ids, "mi": x, "potential": y, "rho": rho, "p": p, "n": n}
+
+
+def weak_vs_true(run: RunData) -> dict:
+    """Fitness under the run's schedule against true potential for re-evaluated bodies, with
+    a two-tailed paired t-test (does weak control misjudge the bodies?)."""
+    ids = [b for b in sorted(run.reeval) if b in run.final]
+    weak = np.array([run.final[b]["fitness"] for b in ids], float)
+    true = np.array([run.true_potential(b) for b in ids], float)
+    ok = np.isfinite(weak) & np.isfinite(true)
+    t, p = math.nan, math.nan
+    if ok.sum() >= 2 and np.ptp(weak[ok] - true[ok]) > 0:
+        res = stats.ttest_rel(weak[ok], true[ok])
+        t, p = float(res.statistic), float(res.pvalue)
+    return {"ids": ids, "weak": weak.tolist(), "true": true.tolist(), "t": t, "p": p}
+
+
+def survivor_ranks(run: RunData) -> list[dict]:
+    """Per generation: the members ranked by true potential (1 = best) and the mean rank of
+    the generation's survivors; ``ideal`` is the mean rank if selection had been perfect.
+    Generations where not every member has a true potential are left out."""
+    out = []
+    for g in sorted(run.generations):
+        rows = [r for r in run.evaluations if r["generation"] == g]
+        tp = np.array([run.true_potential(r["body_id"]) for r in rows], float)
+        if not rows or not np.isfinite(tp).all():
+            continue
+        order = np.argsort(-tp, kind="stable")
+        rank = np.empty(len(rows))
+        rank[order] = np.arange(1, len(rows) + 1)
+        surv = np.array([r["survived"] for r in rows], bool)
+        k = int(surv.sum())
+        out.append(
+            {
+                "generation": g,
+                "mean_rank": float(rank[surv].mean()),
+                "ideal": (k + 1) / 2,
+                "survivors": k,
+                "members": len(rows),
+            }
+        )
+    return out
+
+
+def mi_per_generation(run: RunData) -> list[dict]:
+    """Per generation: mean MI of the bodies first evaluated in it, and mean and std of the
+    survivors' MI (from the generation's own fits)."""
+    out = []
+    for g in sorted(run.generations):
+        rows = [r for r in run.evaluations if r["generation"] == g]
+        new = [r["alpha"] for r in rows if run.bodies[r["body_id"]]["generation"] == g]
+        surv = np.array([r["alpha"] for r in rows if r["survived"]], float)
+        surv = surv[np.isfinite(surv)]
+        new = np.array(new, float)
+        new = new[np.isfinite(new)]
+        out.append(
+            {
+                "generation": g,
+                "evaluated_mi": float(new.mean()) if new.size else math.nan,
+                "survivor_mi": float(surv.mean()) if surv.size else math.nan,
+                "survivor_mi_std": float(surv.std()) if surv.size else math.nan,
+            }
+        )
+    return out
+
+
+def best_so_far(run: RunData) -> dict:
+    """After each generation: evaluations, cumulative PPO iterations and the best true
+    potential among the re-evaluated bodies evaluated so far (``measure`` "true potential"),
+    or the best fitness when the run has no re-evaluation (``measure`` "fitness")."""
+    use_true = bool(run.reeval)
+    evals, iters, best = [], [], []
+    value = -math.inf
+    for g in sorted(run.generations):
+        for r in (r for r in run.evaluations if r["generation"] == g):
+            v = run.true_potential(r["body_id"]) if use_true else r["fitness"]
+            if math.isfinite(v):
+                value = max(value, v)
+        evals.append(run.generations[g]["evaluations"])
+        iters.append(run.generations[g]["cumulative_iterations"])
+        best.append(value if math.isfinite(value) else math.nan)
+    return {
+        "evaluations": evals,
+        "iterations": iters,
+        "best": best,
+        "measure": "true potential" if use_true else "fitness",
+    }
+
+
+def iterations_per_evaluation(run: RunData) -> float:
+    """Average PPO iterations spent per evaluated body over the whole run."""
+    if not run.generations:
+        return math.nan
+    last = run.generations[max(run.generations)]
+    return last["cumulative_iterations"] / max(len(run.bodies), 1)
+
+
+def convergence_iterations(run: RunData, tolerance: float = 0.05) -> float:
+    """Cumulative PPO iterations when the best-so-far first came within ``tolerance`` of its
+    final peak (NaN without data)."""
+    b = best_so_far(run)
+    best = np.array(b["best"], float)
+    if not np.isfinite(best).any():
+        return math.nan
+    peak = np.nanmax(best)
+    reached = np.flatnonzero(best >= peak - tolerance * abs(peak))
+    return float(b["iterations"][int(reached[0])])
+
+
+def high_performer_diversity(runs: Sequence[RunData], top: float = 0.05) -> dict:
+    """The top ``top`` fraction of all bodies of all ``runs`` by true potential (fitness when
+    no body has one), then per (task, schedule) group the diversity (mean pairwise edit
+    distance) of its bodies among them, and its average PPO iterations per evaluation."""
+    scored = []
+    use_true = any(r.reeval for r in runs)
+    for r in runs:
+        for b in r.bodies:
+            v = r.true_potential(b) if use_true else r.final.get(b, {}).get("fitness", math.nan)
+            if math.isfinite(v):
+                scored.append((v, r.group, r.bodies[b]["grid"]))
+    n = max(1, math.ceil(top * len(scored))) if scored else 0
+    scored.sort(key=lambda t: -t[0])
+    chosen = scored[:n]
+    out = {}
+    for key, group in group_runs(runs).items():
+        grids = [g for _, k, g in chosen if k == key]
+        per_eval = [iterations_per_evaluation(r) for r in group]
+        out[key] = {
+            "bodies": len(grids),
+            "diversity": me.diversity(grids) if len(grids) >= 2 else math.nan,
+            "iterations_per_evaluation": float(np.mean(per_eval)),
+        }
+    return {"measure": "true potential" if use_true else "fitness", "groups": out}
+
+
+def cost_of_work(run: RunData) -> list[dict]:
+    """Per body (last evaluation episode): COW = actuation energy / (mass x return), mass as
+    the voxel count (every voxel has the same mass), for episodes with positive return;
+    with its MI and its numbers of empty and soft voxels."""
+    last: dict[int, dict] = {}
+    for e in run.episodes:
+        last[e["body_id"]] = e  # ordered by budget: the latest wins
+    out = []
+    for b, e in sorted(last.items()):
+        grid = run.bodies[b]["grid"]
+        ret = e["episode_return"]
+        mass = int((grid > 0).sum())
+        cow = e["energy"] / (mass * ret) if ret > 0 else math.nan
+        out.append(
+            {
+                "body_id": b,
+                "cow": cow,
+                "mi": run.mi(b),
+                "empty": int((grid == 0).sum()),
+                "soft": int((grid == 2).sum()),
+            }
+        )
+    return out
+
+
+def mean_std(values: Sequence[float]) -> tuple[float, float]:
+    v = np.asarray(values, float)
+    v = v[np.isfinite(v)]
+    if not v.size:
+        return math.nan, math.nan
+    return float(v.mean()), float(v.std(ddof=1)) if v.size > 1 else 0.0

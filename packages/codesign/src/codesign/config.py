@@ -1,0 +1,197 @@
+"""Run configuration: one frozen dataclass, the two presets, TOML loading and validation.
+
+Everything that decides a run's results lives here and is stored in the run folder, so a
+resumed run uses exactly the settings it started with.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+import tomllib
+from dataclasses import dataclass, fields
+from pathlib import Path
+from typing import Any
+
+TASKS = ("Walker-v0", "Carrier-v0", "Pusher-v0", "BridgeWalker-v0")
+
+
+class ConfigError(ValueError):
+    """A run setting is missing, unknown or out of range (the message names it)."""
+
+
+@dataclass(frozen=True)
+class RunConfig:
+    """Settings of one co-design run; the defaults are the paper's (AdaControl, Carrier-v0)."""
+
+    task: str = "Carrier-v0"
+    """EvoGym task name (bare, e.g. ``Carrier-v0``)."""
+    schedule: str = "adacontrol"
+    """``adacontrol``, ``fixed:<C>`` or ``fitcontrol:<delta>``."""
+    budget: int = 1000
+    """Distinct bodies evaluated, the initial population included (EvoGym's convention)."""
+    population: int = 25
+    """Bodies per generation."""
+    seed: int = 0
+    """Seed of the GA and (derived per body) of every controller."""
+    L: int = 500
+    """AdaControl: lower training budget (iterations) of every generation."""
+    U: int = 2000
+    """AdaControl: upper training budget."""
+    I: int = 100  # noqa: E741 (the paper's name)
+    """AdaControl: iterations added per pseudo step."""
+    r_thr: float = 1.1
+    """AdaControl: keep training while mean MI of survivors / of population exceeds this."""
+    c_star: float = 3000.0
+    """C* of the learning-curve model ``A tanh(alpha C / C*)``."""
+    survivor_rule: str = "prefix"
+    """``prefix`` (survivors' fitness read from their curve at the budget) or ``evogym``."""
+    fit_increment: int = 100
+    """FitControl: iterations per increment."""
+    fit_min: int = 500
+    """FitControl: budget every body trains to first."""
+    fit_max: int = 2000
+    """FitControl: largest budget."""
+    eval_interval: int = 50
+    """PPO: evaluate the controller every this many iterations (one learning-curve point)."""
+    checkpoint_every: int = 100
+    """Training stops, commits to the run store and restarts its envs at multiples of this
+    budget; a killed run loses at most this much training per body."""
+    survival_start: float = 0.6
+    """GA: survival fraction at the start (falls linearly with evaluations)."""
+    min_survivors: int = 2
+    """GA: floor on survivors."""
+    reevaluate_iterations: int = 3000
+    """Default training budget of ``codesign reevaluate`` (strong control)."""
+
+    @property
+    def schedule_kind(self) -> str:
+        return self.schedule.split(":", 1)[0]
+
+    def validate(self) -> RunConfig:
+        """Raise :class:`ConfigError` naming the first bad setting; return self."""
+        if self.task not in TASKS:
+            raise ConfigError(f"unknown task {self.task!r}; choose one of {', '.join(TASKS)}")
+        kind, _, arg = self.schedule.partition(":")
+        if kind == "adacontrol":
+            if arg:
+                raise ConfigError("schedule 'adacontrol' takes no argument (use --L/--U/...)")
+        elif kind == "fixed":
+            if not arg.isdigit() or int(arg) < 1:
+                raise ConfigError(f"schedule {self.schedule!r}: use fixed:<C> with C >= 1")
+        elif kind == "fitcontrol":
+            try:
+                delta = float(arg)
+            except ValueError:
+                raise ConfigError(
+                    f"schedule {self.schedule!r}: use fitcontrol:<delta> with delta >= 0"
+                ) from None
+            if not delta >= 0:
+                raise ConfigError(f"schedule {self.schedule!r}: delta must be >= 0")
+        else:
+            raise ConfigError(
+                f"unknown schedule {self.schedule!r}; use adacontrol, fixed:<C> or "
+                "fitcontrol:<delta>"
+            )
+        checks = [
+            (self.population >= 1, f"population must be >= 1, got {self.population}"),
+            (
+                self.budget >= max(2, self.population),
+                f"budget ({self.budget}) must be at least the population ({self.population})"
+                " and at least 2",
+            ),
+            (self.L >= 1, f"L must be >= 1, got {self.L}"),
+            (self.L <= self.U, f"L must be <= U, got L={self.L} > U={self.U}"),
+            (self.I >= 1, f"I must be >= 1, got {self.I}"),
+            (self.r_thr > 0, f"r_thr must be > 0, got {self.r_thr}"),
+            (self.c_star > 0, f"c_star must be > 0, got {self.c_star}"),
+            (self.survivor_rule in ("prefix", "evogym"), "survivor_rule: prefix or evogym"),
+            (self.fit_increment >= 1, f"fit_increment must be >= 1, got {self.fit_increment}"),
+            (
+                1 <= self.fit_min <= self.fit_max,
+                f"need 1 <= fit_min <= fit_max, got {self.fit_min}, {self.fit_max}",
+            ),
+            (self.eval_interval >= 1, f"eval_interval must be >= 1, got {self.eval_interval}"),
+            (self.checkpoint_every >= 1, "checkpoint_every must be >= 1"),
+            (0 <= self.survival_start <= 1, "survival_start must be in [0, 1]"),
+            (
+                1 <= self.min_survivors <= self.population,
+                f"min_survivors must be in [1, population], got {self.min_survivors}",
+            ),
+            (self.reevaluate_iterations >= 1, "reevaluate_iterations must be >= 1"),
+        ]
+        for ok, message in checks:
+            if not ok:
+                raise ConfigError(message)
+        return self
+
+    def to_json(self) -> str:
+        return json.dumps(dataclasses.asdict(self), sort_keys=True)
+
+    @classmethod
+    def from_mapping(cls, values: dict[str, Any], base: RunConfig | None = None) -> RunConfig:
+        """``base`` (default: the defaults) with ``values`` applied; unknown keys are errors."""
+        known = {f.name: f for f in fields(cls)}
+        unknown = sorted(set(values) - set(known))
+        if unknown:
+            raise ConfigError(f"unknown setting(s): {', '.join(unknown)}")
+        out = {}
+        for name, value in values.items():
+            kind = type(getattr(base or cls(), name))
+            try:
+                if kind is int and (isinstance(value, bool) or float(value) != int(value)):
+                    raise TypeError
+                out[name] = kind(value)
+            except (TypeError, ValueError):
+                raise ConfigError(
+                    f"setting {name}: expected {kind.__name__}, got {value!r}"
+                ) from None
+        return dataclasses.replace(base or cls(), **out)
+
+
+def normalise_task(name: str) -> str:
+    """Accept ``Carrier-v0`` and ``voxelgym/Carrier-v0``."""
+    return name.split("/", 1)[1] if name.startswith("voxelgym/") else name
+
+
+PRESETS: dict[str, dict[str, Any]] = {
+    # A few minutes on 2 cores: 12 Walker bodies, 6 per generation, budgets of tens of
+    # iterations. Shows every part of a run; far too short to learn good gaits.
+    "quick": {
+        "task": "Walker-v0",
+        "budget": 12,
+        "population": 6,
+        "L": 20,
+        "U": 60,
+        "I": 10,
+        "c_star": 90.0,
+        "fit_increment": 10,
+        "fit_min": 20,
+        "fit_max": 60,
+        "eval_interval": 5,
+        "checkpoint_every": 10,
+        "reevaluate_iterations": 90,
+    },
+    # The paper's settings (AdaControl on Carrier-v0, population 25, 1000 bodies).
+    "paper": {"task": "Carrier-v0"},
+}
+
+
+def preset(name: str) -> RunConfig:
+    if name not in PRESETS:
+        raise ConfigError(f"unknown preset {name!r}; choose one of {', '.join(PRESETS)}")
+    return RunConfig.from_mapping(PRESETS[name])
+
+
+def load_toml(path: str | Path, base: RunConfig) -> RunConfig:
+    """Settings from a TOML file (top-level keys named like the RunConfig fields)."""
+    try:
+        with open(path, "rb") as f:
+            values = tomllib.load(f)
+    except FileNotFoundError:
+        raise ConfigError(f"config file {path} does not exist") from None
+    except tomllib.TOMLDecodeError as exc:
+        raise ConfigError(f"config file {path} is not valid TOML: {exc}") from None
+    if "preset" in values:
+        base = preset(str(values.pop("preset")))
+    return RunConfig.from_mapping(values, base)

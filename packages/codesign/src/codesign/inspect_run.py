@@ -1,0 +1,218 @@
+"""Reading run folders for people and tools: the ``show`` summary and the ``export`` CSVs."""
+
+from __future__ import annotations
+
+import csv
+import io
+import math
+
+import numpy as np
+
+from codesign.store import RunStore
+
+MATERIAL_CHARS = {0: ".", 1: "R", 2: "S", 3: "H", 4: "V", 5: "F"}
+MATERIAL_STYLES = {
+    1: "black on grey70",
+    2: "black on grey50",
+    3: "black on dark_orange",
+    4: "black on dodger_blue2",
+    5: "black on grey30",
+}
+EXPORT_TABLES = ("bodies", "curves", "steps", "generations")
+
+
+def body_text(grid: np.ndarray) -> str:
+    """A body as rows of material letters, top row first (``.`` empty, R rigid, S soft,
+    H horizontal actuator, V vertical actuator)."""
+    return "\n".join("".join(MATERIAL_CHARS[int(v)] for v in row) for row in np.asarray(grid))
+
+
+def summary(store: RunStore) -> dict:
+    """The numbers ``codesign show`` prints."""
+    cfg = store.config
+    gens = store.generations()
+    evals = store.evaluations()
+    bodies = store.bodies()
+    last = max(gens) if gens else None
+    best = max(evals, key=lambda r: (r["fitness"], -r["body_id"]), default=None)
+    steps = store.pseudo_steps()
+    in_progress = {b: lvl for b, (lvl, _) in store.controllers("run").items()}
+    return {
+        "config": cfg,
+        "finished": store.meta("finished") == "1",
+        "generations": len(gens),
+        "evaluations": len(bodies),
+        "evaluated": gens[last]["evaluations"] if last is not None else 0,
+        "cumulative_iterations": gens[last]["cumulative_iterations"] if last is not None else 0,
+        "best": best,
+        "best_grid": bodies[best["body_id"]]["grid"] if best else None,
+        "last_steps": [s for s in steps if s["generation"] == last],
+        "trained_bodies": len(in_progress),
+        "reevaluated": len(store.reevaluations()),
+    }
+
+
+def show(store: RunStore, console) -> None:
+    """Print the summary table and the best body to a rich console."""
+    from rich.table import Table
+    from rich.text import Text
+
+    s = summary(store)
+    cfg = s["config"]
+    table = Table(title=f"{store.folder}", show_header=False)
+    table.add_column("what", style="bold")
+    table.add_column("value")
+    state = "finished" if s["finished"] else "in progress (resume with `codesign resume`)"
+    rows = [
+        ("task / schedule", f"{cfg.task} / {cfg.schedule} (seed {cfg.seed})"),
+        ("state", state),
+        ("generations committed", str(s["generations"])),
+        ("bodies evaluated", f"{s['evaluated']} of {cfg.budget} (population {cfg.population})"),
+        ("cumulative PPO iterations", str(s["cumulative_iterations"])),
+        ("bodies with a controller", str(s["trained_bodies"])),
+        ("re-evaluated bodies", str(s["reevaluated"])),
+    ]
+    if s["best"] is not None:
+        b = s["best"]
+        rows.append(
+            (
+                "best fitness",
+                f"{b['fitness']:.4f} (body {b['body_id']}, generation "
+                f"{b['generation']}, budget {b['budget']}, alpha {b['alpha']:.3g}, "
+                f"A {b['potential']:.3g})",
+            )
+        )
+    if s["last_steps"]:
+        last = s["last_steps"]
+        rows.append(
+            (
+                "schedule, last generation",
+                ", ".join(f"C={p['budget']} r={p['ratio']:.3f}" for p in last),
+            )
+        )
+    for k, v in rows:
+        table.add_row(k, v)
+    console.print(table)
+    if s["best_grid"] is not None:
+        text = Text()
+        for row in s["best_grid"]:
+            for v in row:
+                v = int(v)
+                text.append(f" {MATERIAL_CHARS[v]} ", style=MATERIAL_STYLES.get(v, ""))
+            text.append("\n")
+        console.print("best body (R rigid, S soft, H/V actuators):")
+        console.print(text)
+
+
+def _fmt(x) -> str:
+    if isinstance(x, float):
+        return "" if math.isnan(x) else repr(x)
+    return "" if x is None else str(x)
+
+
+def export(store: RunStore, table: str) -> str:
+    """One table of the run as CSV text; rows sorted by ids, so equal runs diff equal."""
+    out = io.StringIO()
+    w = csv.writer(out, lineterminator="\n")
+    if table == "bodies":
+        bodies = store.bodies()
+        last = {r["body_id"]: r for r in store.evaluations()}
+        reev = store.reevaluations()
+        ctrl = {b: lvl for b, (lvl, _) in store.controllers("run").items()}
+        w.writerow(
+            [
+                "body_id",
+                "hash",
+                "parent_id",
+                "generation",
+                "voxels",
+                "actuators",
+                "fitness",
+                "budget",
+                "alpha",
+                "potential",
+                "iterations_trained",
+                "true_fitness",
+                "true_potential",
+                "true_alpha",
+            ]
+        )
+        for b, info in bodies.items():
+            e, r = last.get(b, {}), reev.get(b, {})
+            w.writerow(
+                [
+                    _fmt(v)
+                    for v in (
+                        b,
+                        info["hash"],
+                        info["parent_id"],
+                        info["generation"],
+                        info["voxels"],
+                        info["actuators"],
+                        e.get("fitness"),
+                        e.get("budget"),
+                        e.get("alpha"),
+                        e.get("potential"),
+                        ctrl.get(b, -1) + 1,
+                        r.get("fitness"),
+                        r.get("potential"),
+                        r.get("alpha"),
+                    )
+                ]
+            )
+    elif table == "curves":
+        w.writerow(["body_id", "kind", "iteration", "return"])
+        for kind in ("run", "reeval"):
+            for b, pts in sorted(store.curves(kind).items()):
+                for it, v in pts:
+                    w.writerow([b, kind, it, _fmt(v)])
+    elif table == "steps":
+        w.writerow(
+            [
+                "generation",
+                "step",
+                "budget",
+                "ratio",
+                "mean_alpha_survivors",
+                "mean_alpha_population",
+                "survivors",
+            ]
+        )
+        for p in store.pseudo_steps():
+            w.writerow(
+                [
+                    _fmt(v)
+                    for v in (
+                        p["generation"],
+                        p["step"],
+                        p["budget"],
+                        p["ratio"],
+                        p["mean_alpha_survivors"],
+                        p["mean_alpha_population"],
+                    )
+                ]
+                + [" ".join(map(str, p["survivors"]))]
+            )
+    elif table == "generations":
+        w.writerow(
+            [
+                "generation",
+                "evaluations",
+                "iterations_trained",
+                "cumulative_iterations",
+                "survivors",
+            ]
+        )
+        for g in store.generations().values():
+            w.writerow(
+                [
+                    g["generation"],
+                    g["evaluations"],
+                    g["iterations_trained"],
+                    g["cumulative_iterations"],
+                    " ".join(map(str, g["survivors"])),
+                ]
+            )
+    else:
+        raise ValueError(f"unknown table {table!r}; choose one of {', '.join(EXPORT_TABLES)}")
+    return out.getvalue()

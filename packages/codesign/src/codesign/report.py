@@ -1,0 +1,415 @@
+"""``codesign report``: the paper's figures and tables for a set of run folders.
+
+Each section draws one PNG (matplotlib, headless) and writes its caption and the numbers
+behind it into ``report.md``; a section whose data is missing (say, no re-evaluation yet)
+says so in the report instead of failing.
+"""
+
+from __future__ import annotations
+
+import functools
+import math
+import operator
+from collections.abc import Sequence
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from codesign import analysis as an
+
+
+@dataclass
+class Section:
+    title: str
+    caption: str
+    image: str | None = None
+    body: str = ""
+    missing: str | None = None
+
+
+def _plt():
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    plt.rcParams.update({"figure.dpi": 110, "axes.grid": True, "grid.alpha": 0.3})
+    return plt
+
+
+def _label(key: tuple[str, str]) -> str:
+    return f"{key[1]} ({key[0]})"
+
+
+def _colors(groups) -> dict:
+    cmap = _plt().get_cmap("tab10")
+    return {k: cmap(i % 10) for i, k in enumerate(groups)}
+
+
+def _fmt(x: float, digits: int = 3) -> str:
+    return "n/a" if x is None or (isinstance(x, float) and math.isnan(x)) else f"{x:.{digits}g}"
+
+
+def _pm(values) -> str:
+    m, s = an.mean_std(values)
+    return f"{_fmt(m, 4)} ± {_fmt(s, 2)}"
+
+
+def _save(fig, out: Path, name: str) -> str:
+    fig.tight_layout()
+    fig.savefig(out / name)
+    _plt().close(fig)
+    return name
+
+
+def _table(header: Sequence[str], rows: Sequence[Sequence]) -> str:
+    lines = ["| " + " | ".join(header) + " |", "|" + " --- |" * len(header)]
+    lines += ["| " + " | ".join(str(c) for c in row) + " |" for row in rows]
+    return "\n".join(lines)
+
+
+# ---------------------------------------------------------------------------- sections
+def mi_vs_potential(runs, groups, colors, out) -> Section:
+    sec = Section(
+        "MI vs true potential",
+        "MI (alpha of the strong-control learning curve) against true potential of the "
+        "re-evaluated high performers, per schedule, with Spearman's rho.",
+    )
+    rows, plt = [], _plt()
+    fig, ax = plt.subplots(figsize=(6, 4.2))
+    for key, rs in groups.items():
+        x = functools.reduce(operator.iadd, (an.mi_vs_potential(r)["mi"] for r in rs), [])
+        y = functools.reduce(operator.iadd, (an.mi_vs_potential(r)["potential"] for r in rs), [])
+        if not x:
+            continue
+        rho, p, n = an.spearman(x, y)
+        ax.scatter(x, y, color=colors[key], label=f"{_label(key)}: rho={_fmt(rho)}", s=20)
+        rows.append([_label(key), n, _fmt(rho), _fmt(p)])
+    if not rows:
+        plt.close(fig)
+        sec.missing = "no run has re-evaluated bodies yet (run `codesign reevaluate RUN`)."
+        return sec
+    ax.set(xlabel="MI (alpha)", ylabel="true potential (strong-control return)")
+    ax.legend(fontsize=8)
+    sec.image = _save(fig, out, "mi_vs_potential.png")
+    sec.body = _table(["schedule", "bodies", "Spearman rho", "p"], rows)
+    return sec
+
+
+def weak_vs_true(runs, groups, colors, out) -> Section:
+    sec = Section(
+        "Weak-control fitness vs true potential",
+        "Fitness each body was selected with (under its run's schedule) against its true "
+        "potential; the diagonal is perfect judgement. p: two-tailed paired t-test.",
+    )
+    rows, plt = [], _plt()
+    fig, ax = plt.subplots(figsize=(6, 4.2))
+    lo, hi = math.inf, -math.inf
+    for key, rs in groups.items():
+        w = functools.reduce(operator.iadd, (an.weak_vs_true(r)["weak"] for r in rs), [])
+        t = functools.reduce(operator.iadd, (an.weak_vs_true(r)["true"] for r in rs), [])
+        if not w:
+            continue
+        wa, ta = np.array(w), np.array(t)
+        ok = np.isfinite(wa) & np.isfinite(ta)
+        from scipy import stats
+
+        p = math.nan
+        if ok.sum() >= 2 and np.ptp(wa[ok] - ta[ok]) > 0:
+            p = float(stats.ttest_rel(wa[ok], ta[ok]).pvalue)
+        ax.scatter(wa, ta, color=colors[key], s=20, label=f"{_label(key)}: p={_fmt(p)}")
+        lo, hi = min(lo, wa[ok].min(), ta[ok].min()), max(hi, wa[ok].max(), ta[ok].max())
+        rows.append([_label(key), int(ok.sum()), _fmt(float(np.mean(ta[ok] - wa[ok]))), _fmt(p)])
+    if not rows:
+        plt.close(fig)
+        sec.missing = "no run has re-evaluated bodies yet (run `codesign reevaluate RUN`)."
+        return sec
+    ax.plot([lo, hi], [lo, hi], "k--", lw=1)
+    ax.set(xlabel="fitness under the run's schedule", ylabel="true potential")
+    ax.legend(fontsize=8)
+    sec.image = _save(fig, out, "weak_vs_true.png")
+    sec.body = _table(["schedule", "bodies", "mean(true - weak)", "p (paired t)"], rows)
+    return sec
+
+
+def survivor_ranking(runs, groups, colors, out) -> Section:
+    sec = Section(
+        "Survivor ranking",
+        "Mean rank (1 = best) of each generation's survivors when the generation is re-sorted "
+        "by true potential; the dashed line is perfect selection. Needs every member "
+        "re-evaluated (`codesign reevaluate RUN --all`).",
+    )
+    plt, rows = _plt(), []
+    fig, ax = plt.subplots(figsize=(6, 4))
+    for key, rs in groups.items():
+        per = [an.survivor_ranks(r) for r in rs]
+        gens = sorted({d["generation"] for p in per for d in p})
+        if not gens:
+            continue
+        mean = [np.mean([d["mean_rank"] for p in per for d in p if d["generation"] == g])
+                for g in gens]  # fmt: skip
+        ideal = [np.mean([d["ideal"] for p in per for d in p if d["generation"] == g])
+                 for g in gens]  # fmt: skip
+        ax.plot(gens, mean, "o-", color=colors[key], label=_label(key))
+        ax.plot(gens, ideal, "--", color=colors[key], alpha=0.6)
+        rows.append([_label(key), len(gens), _fmt(float(np.mean(mean))),
+                     _fmt(float(np.mean(ideal)))])  # fmt: skip
+    if not rows:
+        plt.close(fig)
+        sec.missing = "no generation has a true potential for every member yet."
+        return sec
+    ax.set(xlabel="generation", ylabel="mean survivor rank by true potential")
+    ax.legend(fontsize=8)
+    sec.image = _save(fig, out, "survivor_ranking.png")
+    sec.body = _table(["schedule", "generations", "mean survivor rank", "ideal"], rows)
+    return sec
+
+
+def learning_curves(runs, groups, colors, out) -> Section:
+    sec = Section(
+        "Learning curves of high performers",
+        "Curves of each schedule's top 5 % bodies by fitness (strong-control curves where "
+        "re-evaluated, else the run's own); grey: individual bodies, colour: their mean.",
+    )
+    plt = _plt()
+    n = len(groups)
+    fig, axes = plt.subplots(1, n, figsize=(4.2 * n, 3.6), squeeze=False)
+    rows = []
+    for ax, (key, rs) in zip(axes[0], groups.items(), strict=True):
+        curves = []
+        for r in rs:
+            ids = sorted(r.final, key=lambda b: -r.final[b]["fitness"])
+            for b in ids[: max(1, math.ceil(0.05 * len(ids)))]:
+                pts = r.reeval_curves.get(b) or r.curves.get(b) or []
+                if pts:
+                    curves.append(np.array(pts, float))
+        for c in curves:
+            ax.plot(c[:, 0], c[:, 1], color="0.6", lw=1)
+        if curves:
+            grid = np.unique(np.concatenate([c[:, 0] for c in curves]))
+            vals = np.array([np.interp(grid, c[:, 0], c[:, 1], right=np.nan) for c in curves])
+            with np.errstate(all="ignore"):
+                ax.plot(grid, np.nanmean(vals, axis=0), color=colors[key], lw=2.5)
+        ax.set(title=_label(key), xlabel="PPO iteration", ylabel="evaluation return")
+        rows.append([_label(key), len(curves)])
+    sec.image = _save(fig, out, "learning_curves.png")
+    sec.body = _table(["schedule", "curves"], rows)
+    return sec
+
+
+def mi_generations(runs, groups, colors, out) -> Section:
+    sec = Section(
+        "MI per generation",
+        "Left: average MI of the bodies first evaluated in each generation. Right: "
+        "population-average MI of the survivors, mean over seeds with a ± std band.",
+    )
+    plt = _plt()
+    fig, (a1, a2) = plt.subplots(1, 2, figsize=(10, 3.8))
+    rows = []
+    for key, rs in groups.items():
+        per = [an.mi_per_generation(r) for r in rs]
+        gens = sorted({d["generation"] for p in per for d in p})
+        ev = np.array([[next((d["evaluated_mi"] for d in p if d["generation"] == g), np.nan)
+                        for g in gens] for p in per])  # fmt: skip
+        sv = np.array([[next((d["survivor_mi"] for d in p if d["generation"] == g), np.nan)
+                        for g in gens] for p in per])  # fmt: skip
+        with np.errstate(all="ignore"):
+            import warnings
+
+            with warnings.catch_warnings():
+                warnings.simplefilter("ignore", RuntimeWarning)
+                ev_m, sv_m = np.nanmean(ev, axis=0), np.nanmean(sv, axis=0)
+                sv_s = np.nanstd(sv, axis=0)
+        a1.plot(gens, ev_m, "o-", color=colors[key], label=_label(key))
+        a2.plot(gens, sv_m, "o-", color=colors[key], label=_label(key))
+        a2.fill_between(gens, sv_m - sv_s, sv_m + sv_s, color=colors[key], alpha=0.2)
+        rows.append([_label(key), len(gens), _fmt(float(np.nanmean(ev_m))),
+                     _fmt(float(np.nanmean(sv_m)))])  # fmt: skip
+    a1.set(xlabel="generation", ylabel="mean MI of evaluated bodies")
+    a2.set(xlabel="generation", ylabel="mean MI of survivors")
+    a1.legend(fontsize=8)
+    sec.image = _save(fig, out, "mi_generations.png")
+    sec.body = _table(["schedule", "generations", "mean MI (evaluated)", "mean MI (survivors)"],
+                      rows)  # fmt: skip
+    return sec
+
+
+def _steps(xs, ys, grid):
+    """Best-so-far step function sampled on ``grid`` (NaN before the first point)."""
+    xs, ys = np.asarray(xs, float), np.asarray(ys, float)
+    idx = np.searchsorted(xs, grid, side="right") - 1
+    return np.where(idx >= 0, ys[np.clip(idx, 0, None)], np.nan)
+
+
+def best_curves(runs, groups, colors, out) -> Section:
+    measures = {an.best_so_far(r)["measure"] for r in runs}
+    measure = "true potential" if measures == {"true potential"} else "fitness"
+    label = "true potential" if measure == "true potential" else "fitness (no re-evaluation)"
+    sec = Section(
+        f"Best {label} against evaluations and PPO iterations",
+        f"Best {label} among the bodies evaluated so far, mean over seeds with a ± std band, "
+        "against the number of evaluations (left) and cumulative PPO iterations (right, log).",
+    )
+    plt = _plt()
+    fig, (a1, a2) = plt.subplots(1, 2, figsize=(10, 3.8))
+    rows = []
+    for key, rs in groups.items():
+        bs = [an.best_so_far(r) if measure == "true potential" else
+              {**an.best_so_far(r), **_fitness_best(r)} for r in rs]  # fmt: skip
+        for ax, axis in ((a1, "evaluations"), (a2, "iterations")):
+            grid = np.unique(np.concatenate([b[axis] for b in bs]).astype(float))
+            vals = np.array([_steps(b[axis], b["best"], grid) for b in bs])
+            import warnings
+
+            with warnings.catch_warnings():
+                warnings.simplefilter("ignore", RuntimeWarning)
+                m, s = np.nanmean(vals, axis=0), np.nanstd(vals, axis=0)
+            ax.plot(grid, m, drawstyle="steps-post", color=colors[key], label=_label(key))
+            ax.fill_between(grid, m - s, m + s, step="post", color=colors[key], alpha=0.2)
+        rows.append([_label(key), len(rs), _pm([b["best"][-1] for b in bs])])
+    a1.set(xlabel="evaluations", ylabel=f"best {label}")
+    a2.set(xlabel="cumulative PPO iterations", ylabel=f"best {label}", xscale="log")
+    a1.legend(fontsize=8)
+    sec.image = _save(fig, out, "best_vs_compute.png")
+    sec.body = _table(["schedule", "seeds", f"final best {label} (mean ± std)"], rows)
+    return sec
+
+
+def _fitness_best(run) -> dict:
+    """best_so_far on fitness even when the run has re-evaluations (for mixed reports)."""
+    saved, run.reeval = run.reeval, {}
+    try:
+        return an.best_so_far(run)
+    finally:
+        run.reeval = saved
+
+
+def diversity(runs, groups, colors, out) -> Section:
+    d = an.high_performer_diversity(runs)
+    sec = Section(
+        "Morphological diversity of high performers",
+        f"Mean pairwise edit distance of the top 5 % bodies by {d['measure']} over all runs in "
+        "this report, per schedule, against average PPO iterations per evaluation; the line is "
+        "a least-squares fit over the fixed schedules.",
+    )
+    plt = _plt()
+    fig, ax = plt.subplots(figsize=(6, 4))
+    rows, fx, fy = [], [], []
+    for key, g in d["groups"].items():
+        rows.append([_label(key), g["bodies"], _fmt(g["diversity"]),
+                     _fmt(g["iterations_per_evaluation"], 4)])  # fmt: skip
+        if math.isfinite(g["diversity"]):
+            ax.scatter([g["iterations_per_evaluation"]], [g["diversity"]], color=colors[key],
+                       s=40, label=_label(key))  # fmt: skip
+            if key[1].startswith("fixed:"):
+                fx.append(g["iterations_per_evaluation"])
+                fy.append(g["diversity"])
+    if len(fx) >= 2 and np.ptp(fx) > 0:
+        k, c = np.polyfit(fx, fy, 1)
+        xs = np.linspace(min(fx), max(fx), 20)
+        ax.plot(xs, k * xs + c, "k--", lw=1, label="fit over fixed:C")
+    if not any(math.isfinite(g["diversity"]) for g in d["groups"].values()):
+        plt.close(fig)
+        sec.missing = "no schedule has two or more bodies among the top 5 % yet."
+        sec.body = _table(["schedule", "top bodies", "diversity", "iterations/evaluation"], rows)
+        return sec
+    ax.set(xlabel="average PPO iterations per evaluation", ylabel="diversity (edit distance)")
+    ax.legend(fontsize=8)
+    sec.image = _save(fig, out, "diversity.png")
+    sec.body = _table(["schedule", "top bodies", "diversity", "iterations/evaluation"], rows)
+    return sec
+
+
+def cost_tables(runs, groups) -> Section:
+    rows = []
+    for key, rs in groups.items():
+        rows.append([_label(key), len(rs), _pm([an.iterations_per_evaluation(r) for r in rs]),
+                     _pm([an.convergence_iterations(r) for r in rs])])  # fmt: skip
+    return Section(
+        "Compute per schedule",
+        "Average PPO iterations per evaluation, and convergence iterations: cumulative PPO "
+        "iterations when the best-so-far first came within 5 % of its peak (mean ± std over "
+        "seeds).",
+        body=_table(
+            ["schedule", "seeds", "iterations / evaluation", "convergence iterations"], rows
+        ),
+    )
+
+
+def cow(runs, groups, colors, out) -> Section:
+    sec = Section(
+        "MI against cost of work and body composition",
+        "MI against cost of work (COW = actuation energy / (mass x return), paper Eq. 2; "
+        "energy = sum over steps and actuators of |a - 1|, mass = voxel count, bodies with "
+        "positive return) and against the numbers of empty and soft voxels; Spearman's rho.",
+    )
+    plt = _plt()
+    fig, axes = plt.subplots(1, 3, figsize=(12, 3.6))
+    rows = []
+    for key, rs in groups.items():
+        pts = functools.reduce(operator.iadd, (an.cost_of_work(r) for r in rs), [])
+        if not pts:
+            continue
+        mi = np.array([p["mi"] for p in pts], float)
+        for ax, name in zip(axes, ("cow", "empty", "soft"), strict=True):
+            x = np.array([p[name] for p in pts], float)
+            ax.scatter(x, mi, color=colors[key], s=14, alpha=0.7, label=_label(key))
+        rows.append(
+            [_label(key), len(pts)]
+            + [_fmt(an.spearman([p[n] for p in pts], mi)[0]) for n in ("cow", "empty", "soft")]
+        )
+    if not rows:
+        plt.close(fig)
+        sec.missing = "no evaluation episodes stored."
+        return sec
+    axes[0].set(xlabel="cost of work", ylabel="MI (alpha)", xscale="log")
+    axes[1].set(xlabel="empty voxels", ylabel="MI (alpha)")
+    axes[2].set(xlabel="soft voxels", ylabel="MI (alpha)")
+    axes[0].legend(fontsize=8)
+    sec.image = _save(fig, out, "mi_vs_cow.png")
+    sec.body = _table(["schedule", "bodies", "rho(MI, COW)", "rho(MI, empty)", "rho(MI, soft)"],
+                      rows)  # fmt: skip
+    return sec
+
+
+def build(folders: Sequence, out: str | Path) -> Path:
+    """Write the figures and ``report.md`` for ``folders`` into ``out``; returns the md path."""
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    runs = [an.load(f) for f in folders]
+    groups = an.group_runs(runs)
+    colors = _colors(groups)
+    import warnings
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", UserWarning)  # log axes with few points
+        sections = [
+            best_curves(runs, groups, colors, out),
+            learning_curves(runs, groups, colors, out),
+            mi_generations(runs, groups, colors, out),
+            mi_vs_potential(runs, groups, colors, out),
+            weak_vs_true(runs, groups, colors, out),
+            survivor_ranking(runs, groups, colors, out),
+            diversity(runs, groups, colors, out),
+            cost_tables(runs, groups),
+            cow(runs, groups, colors, out),
+        ]
+    lines = ["# Co-design report", "", "Runs:", ""]
+    for r in runs:
+        c = r.config
+        lines.append(
+            f"- `{r.folder}`: {c.schedule} on {c.task}, seed {c.seed}, {len(r.bodies)} bodies, "
+            f"{len(r.generations)} generations, {len(r.reeval)} re-evaluated"
+        )
+    for s in sections:
+        lines += ["", f"## {s.title}", "", s.caption, ""]
+        if s.missing:
+            lines += [f"*Not available: {s.missing}*", ""]
+        if s.image:
+            lines += [f"![{s.title}]({s.image})", ""]
+        if s.body:
+            lines += [s.body, ""]
+    md = out / "report.md"
+    md.write_text("\n".join(lines))
+    return md

@@ -1,0 +1,199 @@
+"""Co-design runs: the GA outer loop, a schedule per generation, everything in the store.
+
+A run is a pure function of its config: the GA (morph-evolve) is replayed from the seed,
+every schedule decision is recomputed from the stored learning curves, and only training that
+is not in the store yet is done. ``resume`` is therefore the same code path as ``run``: past
+generations replay in seconds (and are checked against what was stored), then the run goes
+on from its last committed training segment.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import adacontrol as ac
+import learncurve as lc
+import morph_evolve as me
+from codesign import __version__
+from codesign.config import RunConfig
+from codesign.curvetrainer import StoredTrainer
+from codesign.store import RunStore, StoreError
+from codesign.workers import executor
+
+
+def make_schedule(cfg: RunConfig):
+    """The adacontrol schedule a config names."""
+    kind, _, arg = cfg.schedule.partition(":")
+    common = {"survivor_rule": cfg.survivor_rule, "c_star": cfg.c_star}
+    if kind == "adacontrol":
+        return ac.AdaControl(L=cfg.L, U=cfg.U, I=cfg.I, r_thr=cfg.r_thr, **common)
+    if kind == "fixed":
+        return ac.FixedSchedule(int(arg), **common)
+    return ac.FitControl(
+        float(arg),
+        increment=cfg.fit_increment,
+        min_budget=cfg.fit_min,
+        max_budget=cfg.fit_max,
+        **common,
+    )
+
+
+def make_population(cfg: RunConfig) -> me.Population:
+    ga = me.GAConfig(
+        population_size=cfg.population,
+        max_evaluations=cfg.budget,
+        survival_start=cfg.survival_start,
+        min_survivors=cfg.min_survivors,
+    )
+    return me.Population(ga, seed=cfg.seed)
+
+
+@dataclass
+class RunSummary:
+    folder: str
+    generations: int
+    evaluations: int
+    cumulative_iterations: int
+    best_body: int | None
+    best_fitness: float
+    finished: bool
+
+
+def start(folder, config: RunConfig, workers: int, reporter) -> RunSummary:
+    """Create a run folder and run it to the end."""
+    store = RunStore.create(folder, config.validate(), __version__)
+    return _execute(store, workers, reporter, resumed=False)
+
+
+def resume(folder, workers: int, reporter) -> RunSummary:
+    """Continue a run folder (killed at any moment) with its stored config."""
+    store = RunStore.open(folder)
+    store.remove_orphan_files()
+    return _execute(store, workers, reporter, resumed=True)
+
+
+def _execute(store: RunStore, workers: int, reporter, resumed: bool) -> RunSummary:
+    cfg = store.config
+    stored = store.generations()
+    done_evals = max((g["evaluations"] for g in stored.values()), default=0)
+    reporter.run_started(cfg, done_evals, resumed)
+    pop = make_population(cfg)
+    schedule = make_schedule(cfg)
+    gen, cumulative = 0, 0
+    best: tuple[float, int | None] = (-math.inf, None)
+    try:
+        with executor(workers) as ex:
+            trainer = StoredTrainer(store, "run", ex, reporter)
+            while not pop.done:
+                store.add_bodies(pop.members)
+                trainer.bodies.update({m.id: m.body for m in pop.members})
+                ids = [m.id for m in pop.members]
+                evaluations = pop.evaluations
+                record = schedule.run_generation(trainer, pop)
+                cumulative += record.iterations_trained
+                if gen in stored:
+                    if tuple(stored[gen]["survivors"]) != tuple(record.survivors):
+                        raise StoreError(
+                            f"generation {gen} of {store.folder} replays with other survivors "
+                            "than were stored: the folder was written by another version"
+                        )
+                else:
+                    store.commit_generation(gen, record, ids, evaluations, cumulative)
+                for m in ids:
+                    if record.fitness[m] > best[0]:
+                        best = (record.fitness[m], m)
+                reporter.generation_done(
+                    gen,
+                    {
+                        "evaluations": evaluations,
+                        "budget": cfg.budget,
+                        "final_budget": max(record.budgets.values()),
+                        "best_fitness": best[0],
+                        "best_body": best[1],
+                        "cumulative_iterations": cumulative,
+                    },
+                )
+                gen += 1
+        store.set_meta("finished", "1")
+        return RunSummary(
+            str(store.folder), gen, pop.evaluations, cumulative, best[1], best[0], True
+        )
+    finally:
+        reporter.close()
+        store.close()
+
+
+def final_fitness(store: RunStore) -> dict[int, float]:
+    """Each body's fitness in the last generation it took part in."""
+    out: dict[int, float] = {}
+    for row in store.evaluations():
+        out[row["body_id"]] = row["fitness"]
+    return out
+
+
+def choose_bodies(store: RunStore, top: float | None, ids: list[int] | None) -> list[int]:
+    """Bodies to re-evaluate: explicit ids, or the top fraction by final fitness (>= 1)."""
+    fitness = final_fitness(store)
+    if ids:
+        unknown = sorted(set(ids) - set(fitness))
+        if unknown:
+            raise StoreError(f"no evaluated body with id(s) {unknown} in {store.folder}")
+        return sorted(set(ids))
+    if not fitness:
+        raise StoreError(f"{store.folder} has no evaluated bodies yet")
+    order = sorted(fitness, key=lambda b: (-fitness[b], b))
+    n = len(order) if top is None else max(1, math.ceil(top * len(order)))
+    return sorted(order[:n])
+
+
+def reevaluate(
+    folder, iterations: int | None, top: float | None, ids: list[int] | None, workers, reporter
+) -> list[dict]:
+    """Retrain chosen bodies from scratch for ``iterations`` (strong control) and store their
+    fitness, fitted true potential A and MI alpha; resumable like a run."""
+    store = RunStore.open(folder)
+    try:
+        store.remove_orphan_files()
+        cfg = store.config
+        iterations = int(iterations or cfg.reevaluate_iterations)
+        if iterations < 1:
+            raise StoreError("--iterations must be >= 1")
+        previous = store.meta("reevaluate_iterations")
+        if previous is not None and int(previous) != iterations:
+            raise StoreError(
+                f"{store.folder} was re-evaluated with {previous} iterations; re-evaluations "
+                "of one run folder share one budget (copy the folder to try another)"
+            )
+        store.set_meta("reevaluate_iterations", str(iterations))
+        chosen = choose_bodies(store, top, ids)
+        bodies = {b: store.bodies()[b]["grid"] for b in chosen}
+        reporter.message(
+            f"re-evaluating {len(chosen)} bodies for {iterations} iterations: {chosen}"
+        )
+        with executor(workers) as ex:
+            trainer = StoredTrainer(store, "reeval", ex, reporter, bodies)
+            trainer.train(chosen, iterations)
+        its, rets = zip(*(trainer.curve(b) for b in chosen), strict=True)
+        fits = lc.fit_curves(list(its), list(rets), c_star=cfg.c_star)
+        rows = []
+        for k, b in enumerate(chosen):
+            it, ret = its[k], rets[k]
+            rows.append(
+                {
+                    "body_id": b,
+                    "iterations": iterations,
+                    "fitness": float(ret[it <= iterations].max()) if len(ret) else math.nan,
+                    "potential": float(fits.A[k]),
+                    "alpha": float(fits.alpha[k]),
+                    "status": getattr(fits.status[k], "value", str(fits.status[k])),
+                }
+            )
+        store.commit_reevaluations(rows)
+        return rows
+    finally:
+        reporter.close()
+        store.close()
+
+
+__all__ = ["RunSummary", "choose_bodies", "make_schedule", "reevaluate", "resume", "start"]

@@ -1,0 +1,419 @@
+"""The run store: one SQLite database (WAL) per run folder, controller files beside it.
+
+Tables hold the config, every body, every learning-curve point, every committed controller
+(the file and the budget it was trained to), every schedule decision, the per-generation
+fitness / A / alpha and survivor sets, evaluation episodes (return and actuation energy) and
+re-evaluations. Training progress commits after each training segment; a generation's
+decisions commit in one transaction. Controller files are written under a fresh name and only
+referenced once the transaction that names them commits, so a kill at any moment leaves a
+consistent store.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import sqlite3
+from collections.abc import Iterable, Sequence
+from contextlib import contextmanager
+from pathlib import Path
+
+import numpy as np
+
+from codesign.config import RunConfig
+
+FORMAT = "codesign-run/1"
+DB_NAME = "run.sqlite"
+CONTROLLERS = "controllers"
+
+SCHEMA = """
+CREATE TABLE meta(key TEXT PRIMARY KEY, value TEXT NOT NULL);
+CREATE TABLE bodies(
+    id INTEGER PRIMARY KEY, hash TEXT NOT NULL UNIQUE, grid TEXT NOT NULL,
+    parent_id INTEGER, generation INTEGER NOT NULL,
+    voxels INTEGER NOT NULL, actuators INTEGER NOT NULL);
+CREATE TABLE controllers(
+    body_id INTEGER NOT NULL, kind TEXT NOT NULL, budget INTEGER NOT NULL, file TEXT NOT NULL,
+    PRIMARY KEY(body_id, kind));
+CREATE TABLE curve_points(
+    body_id INTEGER NOT NULL, kind TEXT NOT NULL, iteration INTEGER NOT NULL, value REAL,
+    PRIMARY KEY(body_id, kind, iteration));
+CREATE TABLE episodes(
+    body_id INTEGER NOT NULL, kind TEXT NOT NULL, budget INTEGER NOT NULL,
+    episode_return REAL, energy REAL, steps INTEGER NOT NULL,
+    PRIMARY KEY(body_id, kind, budget));
+CREATE TABLE generations(
+    generation INTEGER PRIMARY KEY, evaluations INTEGER NOT NULL,
+    iterations_trained INTEGER NOT NULL, cumulative_iterations INTEGER NOT NULL,
+    survivors TEXT NOT NULL);
+CREATE TABLE pseudo_steps(
+    generation INTEGER NOT NULL, step INTEGER NOT NULL, budget INTEGER NOT NULL, ratio REAL,
+    mean_alpha_survivors REAL, mean_alpha_population REAL, survivors TEXT NOT NULL,
+    PRIMARY KEY(generation, step));
+CREATE TABLE evaluations(
+    generation INTEGER NOT NULL, body_id INTEGER NOT NULL, budget INTEGER NOT NULL,
+    fitness REAL, alpha REAL, potential REAL, survived INTEGER NOT NULL,
+    PRIMARY KEY(generation, body_id));
+CREATE TABLE reevaluations(
+    body_id INTEGER PRIMARY KEY, iterations INTEGER NOT NULL, fitness REAL,
+    potential REAL, alpha REAL, status TEXT NOT NULL);
+"""
+
+
+class StoreError(RuntimeError):
+    """The run folder is missing, corrupt, foreign or inconsistent (the message says which)."""
+
+
+def _real(x: float | None) -> float | None:
+    """NaN -> NULL (SQLite has no NaN); infinities are stored as such."""
+    if x is None or (isinstance(x, float) and math.isnan(x)):
+        return None
+    return float(x)
+
+
+def _num(x: float | None) -> float:
+    return math.nan if x is None else float(x)
+
+
+@contextmanager
+def _transaction(conn: sqlite3.Connection):
+    """BEGIN IMMEDIATE ... COMMIT, or ROLLBACK on any exception (autocommit connections)."""
+    conn.execute("BEGIN IMMEDIATE")
+    try:
+        yield conn
+    except BaseException:
+        conn.execute("ROLLBACK")
+        raise
+    conn.execute("COMMIT")
+
+
+class RunStore:
+    """Read and write one run folder. Create with :meth:`create`, open with :meth:`open`."""
+
+    def __init__(self, folder: Path, conn: sqlite3.Connection, config: RunConfig) -> None:
+        self.folder, self.conn, self.config = folder, conn, config
+
+    # ------------------------------------------------------------------ open / create
+    @staticmethod
+    def _connect(path: Path) -> sqlite3.Connection:
+        conn = sqlite3.connect(path, isolation_level=None, timeout=30)
+        conn.execute("PRAGMA journal_mode=WAL")
+        conn.execute("PRAGMA synchronous=NORMAL")
+        conn.execute("PRAGMA foreign_keys=ON")
+        return conn
+
+    @classmethod
+    def create(cls, folder: str | Path, config: RunConfig, version: str) -> RunStore:
+        """A new run folder; refuses a folder that already holds anything."""
+        folder = Path(folder)
+        if folder.exists() and (not folder.is_dir() or any(folder.iterdir())):
+            if (folder / DB_NAME).exists():
+                raise StoreError(
+                    f"{folder} already holds a run; continue it with `codesign resume {folder}`"
+                )
+            raise StoreError(f"{folder} exists and is not empty; choose a new --out folder")
+        (folder / CONTROLLERS).mkdir(parents=True, exist_ok=True)
+        conn = cls._connect(folder / DB_NAME)
+        with _transaction(conn):
+            for stmt in SCHEMA.split(";"):
+                if stmt.strip():
+                    conn.execute(stmt)
+            conn.executemany(
+                "INSERT INTO meta VALUES (?, ?)",
+                [
+                    ("format", FORMAT),
+                    ("codesign_version", version),
+                    ("config", config.to_json()),
+                    ("finished", "0"),
+                ],
+            )
+        return cls(folder, conn, config)
+
+    @classmethod
+    def open(cls, folder: str | Path) -> RunStore:
+        """An existing run folder; clear errors for a missing, corrupt or foreign database."""
+        folder = Path(folder)
+        db = folder / DB_NAME
+        if not folder.is_dir():
+            raise StoreError(f"{folder} is not a run folder (it does not exist)")
+        if not db.is_file():
+            raise StoreError(f"{folder} is not a run folder (no {DB_NAME} in it)")
+        try:
+            conn = cls._connect(db)
+            rows = dict(conn.execute("SELECT key, value FROM meta").fetchall())
+        except sqlite3.DatabaseError as exc:
+            raise StoreError(f"{db} is not a readable codesign database ({exc})") from None
+        if rows.get("format") != FORMAT:
+            conn.close()
+            raise StoreError(f"{db} is not a codesign run (format {rows.get('format')!r})")
+        try:
+            config = RunConfig.from_mapping(json.loads(rows["config"])).validate()
+        except (KeyError, ValueError) as exc:
+            conn.close()
+            raise StoreError(f"{db} holds an unreadable run config ({exc})") from None
+        (folder / CONTROLLERS).mkdir(exist_ok=True)
+        return cls(folder, conn, config)
+
+    def close(self) -> None:
+        self.conn.close()
+
+    def __enter__(self) -> RunStore:
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.close()
+
+    def meta(self, key: str) -> str | None:
+        row = self.conn.execute("SELECT value FROM meta WHERE key = ?", (key,)).fetchone()
+        return row[0] if row else None
+
+    def set_meta(self, key: str, value: str) -> None:
+        with _transaction(self.conn):
+            self.conn.execute("INSERT OR REPLACE INTO meta VALUES (?, ?)", (key, value))
+
+    # ------------------------------------------------------------------ bodies
+    def add_bodies(self, members: Iterable) -> None:
+        """Record morph-evolve members (idempotent); a different body under a known id is an
+        inconsistency (the folder was written by another seed or code version)."""
+        with _transaction(self.conn):
+            for m in members:
+                row = self.conn.execute("SELECT hash FROM bodies WHERE id = ?", (m.id,)).fetchone()
+                if row is not None:
+                    if row[0] != m.hash:
+                        raise StoreError(
+                            f"body {m.id} in {self.folder} is {row[0]}, but this run produces "
+                            f"{m.hash}: the folder was written by another version or config"
+                        )
+                    continue
+                body = np.asarray(m.body)
+                self.conn.execute(
+                    "INSERT INTO bodies VALUES (?, ?, ?, ?, ?, ?, ?)",
+                    (
+                        m.id,
+                        m.hash,
+                        json.dumps(body.tolist()),
+                        m.parent_id,
+                        m.generation,
+                        int((body > 0).sum()),
+                        int(np.isin(body, (3, 4)).sum()),
+                    ),
+                )
+
+    def bodies(self) -> dict[int, dict]:
+        rows = self.conn.execute(
+            "SELECT id, hash, grid, parent_id, generation, voxels, actuators FROM bodies "
+            "ORDER BY id"
+        )
+        return {
+            r[0]: {
+                "id": r[0],
+                "hash": r[1],
+                "grid": np.array(json.loads(r[2]), dtype=np.int64),
+                "parent_id": r[3],
+                "generation": r[4],
+                "voxels": r[5],
+                "actuators": r[6],
+            }
+            for r in rows
+        }
+
+    # ------------------------------------------------------------------ training progress
+    def controller_path(self, body_id: int, kind: str, budget: int) -> Path:
+        return self.folder / CONTROLLERS / f"{kind}-{body_id}-{budget}.pt"
+
+    def controllers(self, kind: str) -> dict[int, tuple[int, Path]]:
+        """body id -> (budget trained to, controller file) of committed controllers."""
+        rows = self.conn.execute(
+            "SELECT body_id, budget, file FROM controllers WHERE kind = ?", (kind,)
+        )
+        return {b: (budget, self.folder / CONTROLLERS / f) for b, budget, f in rows}
+
+    def curves(self, kind: str) -> dict[int, list[tuple[int, float]]]:
+        out: dict[int, list[tuple[int, float]]] = {}
+        rows = self.conn.execute(
+            "SELECT body_id, iteration, value FROM curve_points WHERE kind = ? "
+            "ORDER BY body_id, iteration",
+            (kind,),
+        )
+        for b, it, v in rows:
+            out.setdefault(b, []).append((it, _num(v)))
+        return out
+
+    def commit_training(self, kind: str, results: Sequence[dict]) -> None:
+        """One training segment: new controller files (already written), their budgets, the
+        new curve points and the evaluation episodes, in one transaction; old files go after."""
+        old = self.controllers(kind)
+        with _transaction(self.conn):
+            for r in results:
+                b = r["body_id"]
+                self.conn.execute(
+                    "INSERT OR REPLACE INTO controllers VALUES (?, ?, ?, ?)",
+                    (b, kind, r["budget"], r["file"].name),
+                )
+                self.conn.executemany(
+                    "INSERT OR REPLACE INTO curve_points VALUES (?, ?, ?, ?)",
+                    [(b, kind, int(it), _real(v)) for it, v in r["curve"]],
+                )
+                ep = r["episode"]
+                self.conn.execute(
+                    "INSERT OR REPLACE INTO episodes VALUES (?, ?, ?, ?, ?, ?)",
+                    (b, kind, r["budget"], _real(ep["return"]), _real(ep["energy"]), ep["steps"]),
+                )
+        for r in results:
+            prev = old.get(r["body_id"])
+            if prev is not None and prev[1] != r["file"]:
+                prev[1].unlink(missing_ok=True)
+
+    def remove_orphan_files(self) -> int:
+        """Delete controller files no committed row names (left by a killed segment)."""
+        named = {f for (f,) in self.conn.execute("SELECT file FROM controllers").fetchall()}
+        removed = 0
+        for path in (self.folder / CONTROLLERS).glob("*"):
+            if path.name not in named:
+                path.unlink(missing_ok=True)
+                removed += 1
+        return removed
+
+    # ------------------------------------------------------------------ generations
+    def generations(self) -> dict[int, dict]:
+        rows = self.conn.execute(
+            "SELECT generation, evaluations, iterations_trained, cumulative_iterations, "
+            "survivors FROM generations ORDER BY generation"
+        )
+        return {
+            g: {
+                "generation": g,
+                "evaluations": e,
+                "iterations_trained": it,
+                "cumulative_iterations": cum,
+                "survivors": tuple(json.loads(s)),
+            }
+            for g, e, it, cum, s in rows
+        }
+
+    def commit_generation(
+        self,
+        generation: int,
+        record,
+        members: Sequence[int],
+        evaluations: int,
+        cumulative_iterations: int,
+    ) -> None:
+        """A schedule's GenerationRecord for ``members`` (ids), in one transaction."""
+        survivors = set(record.survivors)
+        with _transaction(self.conn):
+            self.conn.execute(
+                "INSERT INTO generations VALUES (?, ?, ?, ?, ?)",
+                (
+                    generation,
+                    evaluations,
+                    record.iterations_trained,
+                    cumulative_iterations,
+                    json.dumps([int(s) for s in record.survivors]),
+                ),
+            )
+            for step, p in enumerate(record.steps):
+                self.conn.execute(
+                    "INSERT INTO pseudo_steps VALUES (?, ?, ?, ?, ?, ?, ?)",
+                    (
+                        generation,
+                        step,
+                        p.budget,
+                        _real(p.ratio),
+                        _real(p.mean_alpha_survivors),
+                        _real(p.mean_alpha_population),
+                        json.dumps([int(s) for s in p.survivors]),
+                    ),
+                )
+            for m in members:
+                self.conn.execute(
+                    "INSERT INTO evaluations VALUES (?, ?, ?, ?, ?, ?, ?)",
+                    (
+                        generation,
+                        int(m),
+                        int(record.budgets[m]),
+                        _real(record.fitness[m]),
+                        _real(record.alpha[m]),
+                        _real(record.potential[m]),
+                        int(m in survivors),
+                    ),
+                )
+
+    def evaluations(self) -> list[dict]:
+        rows = self.conn.execute(
+            "SELECT generation, body_id, budget, fitness, alpha, potential, survived "
+            "FROM evaluations ORDER BY generation, body_id"
+        )
+        return [
+            {
+                "generation": g,
+                "body_id": b,
+                "budget": c,
+                "fitness": _num(f),
+                "alpha": _num(a),
+                "potential": _num(p),
+                "survived": bool(s),
+            }
+            for g, b, c, f, a, p, s in rows
+        ]
+
+    def pseudo_steps(self) -> list[dict]:
+        rows = self.conn.execute(
+            "SELECT generation, step, budget, ratio, mean_alpha_survivors, "
+            "mean_alpha_population, survivors FROM pseudo_steps ORDER BY generation, step"
+        )
+        return [
+            {
+                "generation": g,
+                "step": s,
+                "budget": c,
+                "ratio": _num(r),
+                "mean_alpha_survivors": _num(ms),
+                "mean_alpha_population": _num(mp),
+                "survivors": tuple(json.loads(sv)),
+            }
+            for g, s, c, r, ms, mp, sv in rows
+        ]
+
+    def episodes(self, kind: str = "run") -> list[dict]:
+        rows = self.conn.execute(
+            "SELECT body_id, budget, episode_return, energy, steps FROM episodes "
+            "WHERE kind = ? ORDER BY body_id, budget",
+            (kind,),
+        )
+        return [
+            {"body_id": b, "budget": c, "episode_return": _num(r), "energy": _num(e), "steps": s}
+            for b, c, r, e, s in rows
+        ]
+
+    # ------------------------------------------------------------------ re-evaluation
+    def commit_reevaluations(self, rows: Sequence[dict]) -> None:
+        with _transaction(self.conn):
+            for r in rows:
+                self.conn.execute(
+                    "INSERT OR REPLACE INTO reevaluations VALUES (?, ?, ?, ?, ?, ?)",
+                    (
+                        r["body_id"],
+                        r["iterations"],
+                        _real(r["fitness"]),
+                        _real(r["potential"]),
+                        _real(r["alpha"]),
+                        r["status"],
+                    ),
+                )
+
+    def reevaluations(self) -> dict[int, dict]:
+        rows = self.conn.execute(
+            "SELECT body_id, iterations, fitness, potential, alpha, status FROM reevaluations"
+        )
+        return {
+            b: {
+                "body_id": b,
+                "iterations": it,
+                "fitness": _num(f),
+                "potential": _num(p),
+                "alpha": _num(a),
+                "status": s,
+            }
+            for b, it, f, p, a, s in rows
+        }

@@ -1,0 +1,137 @@
+"""Training segments: what one worker does with one shard of the population.
+
+A segment takes members that all stand at the same budget (fresh members at -1), builds one
+batched ``ppo_lite.PopulationTrainer`` over one ``voxelgym.VoxelVectorEnv`` (4 envs per member,
+controller-major), trains to the target budget and returns every member's state, curve and
+one deterministic evaluation episode with its actuation energy. Members learn independently
+of each other; the envs restart at each segment start (ppo-lite's restart rule), which is why
+segment boundaries are fixed by the config and never by when a run was interrupted.
+"""
+
+from __future__ import annotations
+
+import io
+from collections.abc import Callable
+from dataclasses import dataclass, field
+
+import numpy as np
+
+ACTION_LOW, ACTION_HIGH = 0.6, 1.6
+
+
+@dataclass
+class SegmentJob:
+    """Train ``ids`` (bodies ``bodies``) from their common budget ``start`` to ``target``."""
+
+    task: str
+    ids: list[int]
+    bodies: list[np.ndarray]
+    seeds: list[int]
+    keys: list[str]
+    states: list[bytes | None]
+    start: int
+    target: int
+    ppo: dict = field(default_factory=dict)
+
+    @property
+    def iterations(self) -> int:
+        return self.target - self.start
+
+
+def ppo_config(eval_interval: int):
+    """The paper's PPO (ppo-lite defaults, v1 action convention) with the run's interval."""
+    import ppo_lite as pl
+
+    return pl.PPOConfig(eval_interval=int(eval_interval), action_shift=True)
+
+
+def member_seed(run_seed: int, kind: str, body_id: int) -> int:
+    """A controller's seed, derived from the run seed, the kind of training and the body."""
+    kind_code = {"run": 0, "reeval": 1}[kind]
+    return int(np.random.SeedSequence([run_seed, kind_code, body_id]).generate_state(1)[0])
+
+
+def _dump(state: dict) -> bytes:
+    import torch
+
+    buf = io.BytesIO()
+    torch.save(state, buf)
+    return buf.getvalue()
+
+
+def _load(data: bytes) -> dict:
+    import torch
+
+    return torch.load(io.BytesIO(data), weights_only=False)
+
+
+def evaluation_episode(trainer, env, shift: float = 1.0) -> list[dict]:
+    """One deterministic episode per controller: return, steps, and the actuation energy
+    ``sum_t sum_actuators |a - 1|`` of the applied (shifted, clipped) actions, the deviation
+    of every actuator's target length from its rest length (cost of work's numerator)."""
+    raw, _ = env.reset(seed=0)
+    K = trainer.K
+    total, energy = np.zeros(K), np.zeros(K)
+    steps = np.zeros(K, dtype=np.int64)
+    running = np.ones(K, dtype=bool)
+    dims = np.asarray(trainer.action_dims)
+    mask = np.arange(trainer.A)[None] < dims[:, None]
+    while running.any():
+        act = trainer.act(raw)
+        applied = np.clip(act + shift, ACTION_LOW, ACTION_HIGH)
+        raw, rew, term, trunc, _ = env.step(act)
+        energy += np.where(running, (np.abs(applied - 1.0) * mask).sum(axis=1), 0.0)
+        total += np.where(running, rew, 0.0)
+        steps += running
+        running &= ~np.logical_or(term, trunc)
+    return [
+        dict(**{"return": float(total[k])}, energy=float(energy[k]), steps=int(steps[k]))
+        for k in range(K)
+    ]
+
+
+def run_segment(job: SegmentJob, progress: Callable[[int], None] | None = None) -> list[dict]:
+    """Train one segment; ``progress(iterations_done)`` after every PPO iteration."""
+    import ppo_lite as pl
+    import voxelgym
+
+    cfg = ppo_config(**job.ppo)
+    E = cfg.num_envs
+    # One padded shape per task, whatever the shard holds: a body then trains bit for bit the
+    # same whichever bodies share its batch.
+    pad = voxelgym.max_dims(job.task, np.asarray(job.bodies[0]).shape)
+    env = voxelgym.VoxelVectorEnv(
+        [b for b in job.bodies for _ in range(E)],
+        job.task,
+        action_shift=cfg.action_shift,
+        pad_to=pad,
+    )
+    eval_env = voxelgym.VoxelVectorEnv(
+        job.bodies, job.task, action_shift=cfg.action_shift, pad_to=pad
+    )
+    K = len(job.ids)
+    trainer = pl.PopulationTrainer(env, eval_env, K, cfg, seeds=job.seeds, keys=job.keys)
+    loaded = [s is not None for s in job.states]
+    if any(loaded):
+        if not all(loaded):
+            raise ValueError("a segment mixes fresh and trained members")
+        for k, data in enumerate(job.states):
+            trainer.load_member(k, _load(data))
+        trainer.restart()
+    if not (trainer.iteration == job.start + 1).all():
+        raise ValueError(f"members are not at budget {job.start}: {trainer.iteration - 1}")
+    for done in range(job.iterations):
+        trainer.train(1)
+        if progress is not None:
+            progress(done + 1)
+    episodes = evaluation_episode(trainer, eval_env, 1.0 if cfg.action_shift else 0.0)
+    return [
+        {
+            "body_id": job.ids[k],
+            "budget": job.target,
+            "state": _dump(trainer.member_state(k)),
+            "curve": list(trainer.curves[k]),
+            "episode": episodes[k],
+        }
+        for k in range(K)
+    ]

@@ -1,0 +1,136 @@
+"""Where segments run: in this process (``workers=1``) or in N spawned worker processes.
+
+A training segment of the population is split into one shard per worker (one batched
+trainer each, padded to the task's largest body so that the split never changes a result).
+Workers are single-threaded (torch and numba), report after every PPO iteration, and exit
+when the parent goes away (even after SIGKILL: their pipe closes).
+"""
+
+from __future__ import annotations
+
+import multiprocessing as mp
+import os
+import traceback
+from collections.abc import Callable, Sequence
+from multiprocessing.connection import Connection, wait
+
+from codesign.training import SegmentJob, run_segment
+
+Progress = Callable[[int, int], None]  # (job index, iterations done)
+
+
+class WorkerError(RuntimeError):
+    """A worker failed; the message carries its traceback's last line."""
+
+
+def _worker_main(conn: Connection) -> None:
+    os.environ.setdefault("NUMBA_NUM_THREADS", "1")
+    import torch
+
+    torch.set_num_threads(1)
+    while True:
+        try:
+            msg = conn.recv()
+        except (EOFError, OSError):
+            return
+        if msg is None:
+            return
+        index, job = msg
+        try:
+            result = run_segment(job, lambda n, i=index: conn.send(("progress", i, n)))
+            conn.send(("done", index, result))
+        except (BrokenPipeError, EOFError, OSError):
+            return
+        except Exception as exc:  # reported to the parent, which raises WorkerError
+            tb = traceback.format_exc()
+            conn.send(("error", index, f"{type(exc).__name__}: {exc}\n{tb}"))
+
+
+class LocalExecutor:
+    """Runs segments one after another in this process, on one torch thread like a worker
+    (so results never depend on the number of workers)."""
+
+    workers = 1
+
+    def run(self, jobs: Sequence[SegmentJob], progress: Progress | None = None) -> list:
+        import torch
+
+        threads = torch.get_num_threads()
+        torch.set_num_threads(1)
+        try:
+            return [
+                run_segment(job, None if progress is None else lambda n, i=i: progress(i, n))
+                for i, job in enumerate(jobs)
+            ]
+        finally:
+            torch.set_num_threads(threads)
+
+    def close(self) -> None:
+        pass
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.close()
+
+
+class ProcessExecutor(LocalExecutor):
+    """N spawned worker processes, each with its own pipe."""
+
+    def __init__(self, workers: int) -> None:
+        ctx = mp.get_context("spawn")
+        self.workers = int(workers)
+        self.conns: list[Connection] = []
+        self.procs = []
+        for _ in range(self.workers):
+            parent, child = ctx.Pipe()
+            p = ctx.Process(target=_worker_main, args=(child,), daemon=True)
+            p.start()
+            child.close()
+            self.conns.append(parent)
+            self.procs.append(p)
+
+    def run(self, jobs: Sequence[SegmentJob], progress: Progress | None = None) -> list:
+        results: list = [None] * len(jobs)
+        pending = list(range(len(jobs)))
+        idle = list(self.conns)
+        busy: dict[Connection, int] = {}
+        while pending or busy:
+            while pending and idle:
+                conn = idle.pop(0)
+                i = pending.pop(0)
+                conn.send((i, jobs[i]))
+                busy[conn] = i
+            for conn in wait(list(busy)):
+                try:
+                    kind, i, payload = conn.recv()
+                except EOFError:
+                    raise WorkerError("a worker process died (killed or out of memory)") from None
+                if kind == "progress":
+                    if progress is not None:
+                        progress(i, payload)
+                elif kind == "done":
+                    results[i] = payload
+                    del busy[conn]
+                    idle.append(conn)
+                else:
+                    raise WorkerError(f"a worker failed: {payload}")
+        return results
+
+    def close(self) -> None:
+        for conn in self.conns:
+            try:
+                conn.send(None)
+                conn.close()
+            except OSError:
+                pass
+        for p in self.procs:
+            p.join(timeout=5)
+            if p.is_alive():
+                p.terminate()
+
+
+def executor(workers: int) -> LocalExecutor:
+    """In-process for one worker, spawned processes otherwise."""
+    return LocalExecutor() if workers <= 1 else ProcessExecutor(workers)

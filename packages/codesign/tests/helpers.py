@@ -1,0 +1,34 @@
+"""Shared test helpers: the installed command, tiny run settings, CSV exports."""
+
+from __future__ import annotations
+
+import subprocess
+import sys
+from pathlib import Path
+
+# Small enough for CI (a few seconds of PPO per generation), large enough to have several
+# generations, several training segments per generation and curve points in each.
+TINY = [
+    "--budget", "5", "--population", "3", "--L", "4", "--U", "8", "--I", "2",
+    "--c-star", "12", "--eval-interval", "2", "--checkpoint-every", "4",
+]  # fmt: skip
+
+
+def command() -> list[str]:
+    """The installed ``codesign`` script of this interpreter's environment."""
+    script = Path(sys.executable).parent / "codesign"
+    return [str(script)] if script.exists() else [sys.executable, "-m", "codesign"]
+
+
+def codesign(*args: str, check: bool = True, timeout: float = 600) -> subprocess.CompletedProcess:
+    out = subprocess.run([*command(), *args], capture_output=True, text=True, timeout=timeout)
+    if check and out.returncode != 0:
+        raise AssertionError(f"codesign {' '.join(args)} failed:\n{out.stdout}\n{out.stderr}")
+    return out
+
+
+def exports(folder: Path) -> dict[str, str]:
+    return {
+        t: codesign("export", str(folder), "--table", t).stdout
+        for t in ("bodies", "curves", "steps", "generations")
+    }

@@ -1,0 +1,99 @@
+"""Bad input: one clear line, a non-zero exit, no traceback, existing results untouched."""
+
+import sqlite3
+
+import pytest
+from click.testing import CliRunner
+from helpers import codesign
+
+from codesign.cli import main
+
+
+def run_cli(*args):
+    return CliRunner().invoke(main, list(args))
+
+
+@pytest.mark.parametrize(
+    ("args", "message"),
+    [
+        (["--task", "Jumper-v0"], "unknown task 'Jumper-v0'"),
+        (["--schedule", "sometimes"], "unknown schedule 'sometimes'"),
+        (["--L", "600", "--U", "500"], "L must be <= U"),
+        (["--I", "0"], "I must be >= 1"),
+        (["--r-thr", "0"], "r_thr must be > 0"),
+        (["--budget", "5", "--population", "25"], "must be at least the population"),
+        (["--preset", "quick", "--schedule", "fixed:-3"], "fixed:<C>"),
+    ],
+)
+def test_bad_settings(tmp_path, args, message):
+    out = run_cli("run", *args, "--out", str(tmp_path / "r"))
+    assert out.exit_code != 0
+    assert message in out.output
+    assert not (tmp_path / "r").exists()  # nothing was created
+
+
+def test_existing_run_folder_is_never_touched(tmp_path):
+    folder = tmp_path / "r"
+    folder.mkdir()
+    db = folder / "run.sqlite"
+    db.write_bytes(b"precious")
+    out = run_cli("run", "--preset", "quick", "--out", str(folder))
+    assert out.exit_code != 0
+    assert "codesign resume" in out.output
+    assert db.read_bytes() == b"precious"
+    (tmp_path / "other").mkdir()
+    (tmp_path / "other" / "notes.txt").write_text("x")
+    out = run_cli("run", "--preset", "quick", "--out", str(tmp_path / "other"))
+    assert out.exit_code != 0
+    assert "not empty" in out.output
+
+
+def test_corrupt_and_foreign_databases(tmp_path):
+    corrupt = tmp_path / "corrupt"
+    corrupt.mkdir()
+    (corrupt / "run.sqlite").write_bytes(b"this is not sqlite" * 100)
+    foreign = tmp_path / "foreign"
+    foreign.mkdir()
+    with sqlite3.connect(foreign / "run.sqlite") as conn:
+        conn.execute("CREATE TABLE meta(key TEXT, value TEXT)")
+        conn.execute("INSERT INTO meta VALUES ('format', 'someone-else/3')")
+    for folder, message in (
+        (corrupt, "not a readable codesign database"),
+        (foreign, "is not a codesign run"),
+        (tmp_path / "missing", "does not exist"),
+        (tmp_path, "no run.sqlite"),
+    ):
+        for cmd in (["resume"], ["show"], ["export"], ["reevaluate"]):
+            out = run_cli(*cmd, str(folder))
+            assert out.exit_code != 0, (cmd, folder)
+            assert message in out.output, (cmd, folder, out.output)
+    assert (corrupt / "run.sqlite").read_bytes() == b"this is not sqlite" * 100
+
+
+def test_the_installed_command_prints_one_line_and_no_traceback(tmp_path):
+    out = codesign("run", "--task", "Nope-v0", "--out", str(tmp_path / "r"), check=False)
+    assert out.returncode == 1
+    assert out.stderr.strip().splitlines() == [
+        "Error: unknown task 'Nope-v0'; choose one of Walker-v0, Carrier-v0, Pusher-v0, "
+        "BridgeWalker-v0"
+    ]
+    out = codesign("show", str(tmp_path / "nothing"), check=False)
+    assert out.returncode == 1
+    assert "Traceback" not in out.stderr
+
+
+def test_config_file_errors_and_unknown_keys(tmp_path):
+    f = tmp_path / "run.toml"
+    f.write_text('preset = "quick"\nlower_budget = 3\n')
+    out = run_cli("run", "--config", str(f), "--out", str(tmp_path / "r"))
+    assert out.exit_code == 1
+    assert "unknown setting(s): lower_budget" in out.output
+    f.write_text('preset = "quick"\nL = 100\nU = 50\n')
+    out = run_cli("run", "--config", str(f), "--out", str(tmp_path / "r"))
+    assert "L must be <= U" in out.output
+    # options on the command line win over the file
+    out = run_cli(
+        "run", "--config", str(f), "--U", "40", "--L", "50", "--out", str(tmp_path / "r")
+    )
+    assert "L must be <= U, got L=50 > U=40" in out.output
+    assert not (tmp_path / "r").exists()

@@ -1,0 +1,64 @@
+"""Run settings: presets, TOML files, validation messages."""
+
+import pytest
+
+from codesign.config import PRESETS, ConfigError, RunConfig, load_toml, normalise_task, preset
+
+
+def test_defaults_are_the_papers():
+    c = RunConfig().validate()
+    assert (c.L, c.U, c.I, c.r_thr, c.c_star) == (500, 2000, 100, 1.1, 3000.0)
+    assert (c.population, c.budget, c.task, c.schedule) == (25, 1000, "Carrier-v0", "adacontrol")
+    assert (c.survival_start, c.min_survivors, c.eval_interval) == (0.6, 2, 50)
+
+
+@pytest.mark.parametrize("name", sorted(PRESETS))
+def test_presets_are_valid(name):
+    assert preset(name).validate()
+
+
+@pytest.mark.parametrize(
+    ("values", "match"),
+    [
+        ({"task": "Jumper-v0"}, "unknown task 'Jumper-v0'"),
+        ({"schedule": "greedy"}, "unknown schedule 'greedy'"),
+        ({"schedule": "fixed:0"}, "fixed:<C> with C >= 1"),
+        ({"schedule": "fixed:abc"}, "fixed:<C>"),
+        ({"schedule": "fitcontrol:x"}, "fitcontrol:<delta>"),
+        ({"schedule": "fitcontrol:-1"}, "delta must be >= 0"),
+        ({"L": 600, "U": 500}, "L must be <= U"),
+        ({"I": 0}, "I must be >= 1"),
+        ({"r_thr": 0}, "r_thr must be > 0"),
+        ({"budget": 10, "population": 25}, r"budget \(10\) must be at least the population"),
+        ({"eval_interval": 0}, "eval_interval"),
+        ({"min_survivors": 30}, "min_survivors"),
+    ],
+)
+def test_bad_settings_name_the_problem(values, match):
+    with pytest.raises(ConfigError, match=match):
+        RunConfig.from_mapping(values).validate()
+
+
+def test_from_mapping_types_and_unknown_keys():
+    assert RunConfig.from_mapping({"L": 10.0}).L == 10
+    with pytest.raises(ConfigError, match="expected int"):
+        RunConfig.from_mapping({"L": 10.5})
+    with pytest.raises(ConfigError, match="unknown setting"):
+        RunConfig.from_mapping({"lower": 3})
+
+
+def test_toml_file_over_a_preset(tmp_path):
+    f = tmp_path / "run.toml"
+    f.write_text('preset = "quick"\nschedule = "fixed:30"\nseed = 4\n')
+    c = load_toml(f, RunConfig()).validate()
+    assert (c.task, c.schedule, c.seed, c.population) == ("Walker-v0", "fixed:30", 4, 6)
+    f.write_text("L = [")
+    with pytest.raises(ConfigError, match="not valid TOML"):
+        load_toml(f, RunConfig())
+    with pytest.raises(ConfigError, match="does not exist"):
+        load_toml(tmp_path / "none.toml", RunConfig())
+
+
+def test_task_names():
+    assert normalise_task("voxelgym/Pusher-v0") == "Pusher-v0"
+    assert normalise_task("Pusher-v0") == "Pusher-v0"

@@ -1,0 +1,102 @@
+"""codesign report and render: every file, valid images, honest about missing data."""
+
+import re
+
+import numpy as np
+from click.testing import CliRunner
+from helpers import TINY, codesign
+from PIL import Image
+from synthetic import make_run
+from test_analysis import one_generation
+
+from codesign.cli import main
+
+FIGURES = {
+    "best_vs_compute.png",
+    "learning_curves.png",
+    "mi_generations.png",
+    "mi_vs_potential.png",
+    "weak_vs_true.png",
+    "survivor_ranking.png",
+    "diversity.png",
+    "mi_vs_cow.png",
+}
+
+
+def studies(tmp_path):
+    """Two seeds of fixed:10, one fixed:40 and one adacontrol run, all re-evaluated."""
+    rng = np.random.default_rng(0)
+    folders = []
+    for k, (schedule, seed, its) in enumerate(
+        [("fixed:10", 0, 40), ("fixed:10", 1, 40), ("fixed:40", 0, 160), ("adacontrol", 0, 90)]
+    ):
+        base = 10 * k
+        ids0, ids1 = [base + i for i in range(4)], [base + 1, base + 2, base + 4, base + 5]
+        gens = [
+            one_generation(ids0, rng.uniform(0, 3, 4).tolist(), rng.uniform(0.5, 3, 4).tolist(),
+                           survivors=ids0[1:3], iterations=its),
+            one_generation(ids1, rng.uniform(0, 3, 4).tolist(), rng.uniform(0.5, 3, 4).tolist(),
+                           survivors=ids1[:2], iterations=its // 2),
+        ]  # fmt: skip
+        tp = {b: float(rng.uniform(1, 5)) for b in set(ids0) | set(ids1)}
+        folders.append(
+            make_run(
+                tmp_path / f"run{k}",
+                gens,
+                schedule=schedule,
+                seed=seed,
+                reeval=tp,
+                reeval_alpha={b: float(rng.uniform(0.5, 3)) for b in tp},
+            )
+        )
+    return folders
+
+
+def test_report_writes_every_figure_and_the_numbers(tmp_path):
+    folders = studies(tmp_path)
+    out = tmp_path / "report"
+    res = CliRunner().invoke(main, ["report", *map(str, folders), "--out", str(out)])
+    assert res.exit_code == 0, res.output
+    md = (out / "report.md").read_text()
+    assert set(re.findall(r"\]\(([\w.]+\.png)\)", md)) == FIGURES
+    for name in FIGURES:
+        with Image.open(out / name) as img:
+            img.verify()
+            assert img.format == "PNG"
+    assert "Not available" not in md
+    assert "fixed:10 (Walker-v0)" in md  # seeds grouped by schedule and task
+    assert "Spearman rho" in md
+    assert "convergence iterations" in md
+    assert "± " in md
+
+
+def test_report_says_what_is_missing(tmp_path):
+    folder = make_run(tmp_path / "r", [one_generation([0, 1, 2, 3], [1.0, 2.0, 3.0, 4.0])])
+    out = tmp_path / "report"
+    res = CliRunner().invoke(main, ["report", str(folder), "--out", str(out)])
+    assert res.exit_code == 0, res.output
+    md = (out / "report.md").read_text()
+    assert md.count("*Not available:") >= 3  # MI vs potential, weak vs true, survivor ranks
+    assert "Best fitness (no re-evaluation)" in md
+    bad = CliRunner().invoke(main, ["report", str(tmp_path / "none"), "--out", str(out)])
+    assert bad.exit_code == 1
+    assert "does not exist" in bad.output
+
+
+def test_render_a_real_run(tmp_path):
+    folder = tmp_path / "run"
+    codesign("run", "--task", "Carrier-v0", *TINY, "--out", str(folder), "--quiet")
+    out = codesign("render", str(folder), "--best", "--out", str(tmp_path / "robot.gif"),
+                   "--every", "10")  # fmt: skip
+    assert "return" in out.stdout
+    with Image.open(tmp_path / "robot.gif") as gif:
+        assert gif.n_frames == 51  # the first frame and every 10th of 500 steps
+    codesign("render", str(folder), "--bodies", "4", "--out", str(tmp_path / "bodies.png"))
+    with Image.open(tmp_path / "bodies.png") as img:
+        assert img.format == "PNG"
+    bad = codesign("render", str(folder), "--body", "0", "--iterations", "3", check=False)
+    assert bad.returncode == 1
+    assert "controllers trained to" in bad.stderr
+    rep = codesign("report", str(folder), "--out", str(tmp_path / "rep"))
+    assert "report:" in rep.stdout
+    assert (tmp_path / "rep" / "report.md").is_file()
