@@ -4,7 +4,7 @@ The benchmark body is the one EvoGym 2.0.0 was timed with (shared/evogym-ref/REA
 actions are uniform in [0.6, 1.6] from numpy.random.default_rng(12345). Worlds that become
 unstable are reset, as an env would. Prints steps/s for B = 1, 25 and 100 worlds stepped
 together, with 1 and 2 numba threads, next to EvoGym's single-thread figures measured on this
-machine, plus numba compile/cache-load time and a breakdown of where a substep's time goes.
+machine, plus numba compile/cache-load time (sim_breakdown.py splits a substep into its parts).
 
 Run: python benchmarks/sim_throughput.py [--steps 1000] [--tasks Carrier-v0 ...]
 """

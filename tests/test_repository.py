@@ -91,7 +91,7 @@ def test_examples_run(script):
 
 
 def test_readme_main_command_installs_every_package_and_runs_the_quick_preset():
-    main = [c for c in readme_commands() if "codesign run" in c]
+    main = [c for c in readme_commands() if "pip install" in c and "codesign run" in c]
     assert main == [
         "python -m pip install -c constraints.txt -r requirements.txt"
         " && codesign run --preset quick"

@@ -57,6 +57,7 @@ def make_run(
             fitness=gen["fitness"],
             alpha=gen["alpha"],
             potential=dict.fromkeys(gen["members"], 1.0),
+            status={m: gen.get("status", {}).get(m, "ok") for m in gen["members"]},
             steps=[],
             survivors=tuple(gen["survivors"]),
             iterations_trained=gen["iterations"],

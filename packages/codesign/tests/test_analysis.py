@@ -130,3 +130,14 @@ def test_mean_std():
     assert an.mean_std([1.0, 3.0, np.nan]) == (2.0, pytest.approx(math.sqrt(2)))
     assert an.mean_std([2.0]) == (2.0, 0.0)
     assert all(math.isnan(v) for v in an.mean_std([]))
+
+
+def test_mi_leaves_out_alphas_the_fit_does_not_identify(tmp_path):
+    gen = one_generation([0, 1, 2], [1, 2, 3], alpha=[2.0, 1000.0, 4.0], survivors=[1, 2])
+    gen["status"] = {1: "saturated"}  # alpha at its bound: not a measurement
+    run = an.load(make_run(tmp_path / "r", [gen]))
+    (mi,) = an.mi_per_generation(run)
+    assert mi["evaluated_mi"] == 3.0
+    assert mi["survivor_mi"] == 4.0
+    assert math.isnan(run.mi(1))
+    assert run.mi(2) == 4.0

@@ -57,7 +57,13 @@ def test_corrupt_and_foreign_databases(tmp_path):
     with sqlite3.connect(foreign / "run.sqlite") as conn:
         conn.execute("CREATE TABLE meta(key TEXT, value TEXT)")
         conn.execute("INSERT INTO meta VALUES ('format', 'someone-else/3')")
+    older = tmp_path / "older"
+    older.mkdir()
+    with sqlite3.connect(older / "run.sqlite") as conn:
+        conn.execute("CREATE TABLE meta(key TEXT PRIMARY KEY, value TEXT NOT NULL)")
+        conn.execute("INSERT INTO meta VALUES ('format', 'codesign-run/1')")
     for folder, message in (
+        (older, "written by another codesign version"),
         (corrupt, "not a readable codesign database"),
         (foreign, "is not a codesign run"),
         (tmp_path / "missing", "does not exist"),

@@ -56,6 +56,7 @@ class GenerationRecord:
     fitness: dict = field(default_factory=dict)  # member id -> fitness used for selection
     alpha: dict = field(default_factory=dict)  # member id -> fitted MI at the final budget
     potential: dict = field(default_factory=dict)  # member id -> fitted A at the final budget
+    status: dict = field(default_factory=dict)  # member id -> learncurve FitStatus value
     steps: list = field(default_factory=list)  # AdaControl's PseudoSteps
     survivors: tuple = ()
     iterations_trained: int = 0  # PPO iterations spent in this generation (all members)
@@ -129,6 +130,7 @@ class Schedule:
             record.budgets[m] = int(budget_of(m))
             record.alpha[m] = float(fits.alpha[i])
             record.potential[m] = float(fits.A[i])
+            record.status[m] = fits.status[i].value
         record.survivors = tuple(ids[i] for i in survivors)
         for i in survivors:
             self.kept_fitness[ids[i]] = float(fitness[i])

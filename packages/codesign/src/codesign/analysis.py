@@ -4,8 +4,10 @@ Terms: a body's *fitness* is what selection saw (best evaluation return up to it
 under the run's schedule); its *true potential* is its best evaluation return when retrained
 from scratch with strong control (``codesign reevaluate``); *MI* is the fitted ``alpha`` of
 ``A tanh(alpha C / C*)``: from the strong-control curve when the body was re-evaluated, else
-from its curve in the run. Every function says what it returns when the data is missing
-instead of failing.
+from its curve in the run, and only where the fit identifies alpha (learncurve status ``ok``
+or ``declining``; a curve that is flat, linear or saturated from its first point puts alpha at
+a bound, which would swamp any mean). Every function says what it returns when the data is
+missing instead of failing.
 """
 
 from __future__ import annotations
@@ -20,6 +22,8 @@ from scipy import stats
 import morph_evolve as me
 from codesign.config import RunConfig
 from codesign.store import RunStore
+
+IDENTIFIED = ("ok", "declining")  # learncurve statuses that determine alpha
 
 
 @dataclass
@@ -46,11 +50,13 @@ class RunData:
         return r["fitness"] if r else math.nan
 
     def mi(self, body: int) -> float:
-        """Strong-control alpha when re-evaluated, else the alpha of the run's last fit."""
+        """Strong-control alpha when re-evaluated, else the alpha of the run's last fit;
+        NaN where that fit does not identify alpha."""
         r = self.reeval.get(body)
-        if r is not None and math.isfinite(r["alpha"]):
-            return r["alpha"]
-        return self.final[body]["alpha"] if body in self.final else math.nan
+        if r is not None:
+            return r["alpha"] if r["status"] in IDENTIFIED else math.nan
+        f = self.final.get(body)
+        return f["alpha"] if f is not None and f["status"] in IDENTIFIED else math.nan
 
 
 def load(folder) -> RunData:
@@ -142,12 +148,14 @@ def survivor_ranks(run: RunData) -> list[dict]:
 
 def mi_per_generation(run: RunData) -> list[dict]:
     """Per generation: mean MI of the bodies first evaluated in it, and mean and std of the
-    survivors' MI (from the generation's own fits)."""
+    survivors' MI (from the generation's own fits; identified alphas only)."""
     out = []
     for g in sorted(run.generations):
         rows = [r for r in run.evaluations if r["generation"] == g]
-        new = [r["alpha"] for r in rows if run.bodies[r["body_id"]]["generation"] == g]
-        surv = np.array([r["alpha"] for r in rows if r["survived"]], float)
+        alpha = [r["alpha"] if r["status"] in IDENTIFIED else math.nan for r in rows]
+        new = [a for a, r in zip(alpha, rows, strict=True)
+               if run.bodies[r["body_id"]]["generation"] == g]  # fmt: skip
+        surv = np.array([a for a, r in zip(alpha, rows, strict=True) if r["survived"]], float)
         surv = surv[np.isfinite(surv)]
         new = np.array(new, float)
         new = new[np.isfinite(new)]

@@ -56,6 +56,13 @@ def _pm(values) -> str:
     return f"{_fmt(m, 4)} ± {_fmt(s, 2)}"
 
 
+def _integer_x(*axes) -> None:
+    from matplotlib.ticker import MaxNLocator
+
+    for ax in axes:
+        ax.xaxis.set_major_locator(MaxNLocator(integer=True))
+
+
 def _save(fig, out: Path, name: str) -> str:
     fig.tight_layout()
     fig.savefig(out / name)
@@ -74,7 +81,8 @@ def mi_vs_potential(runs, groups, colors, out) -> Section:
     sec = Section(
         "MI vs true potential",
         "MI (alpha of the strong-control learning curve) against true potential of the "
-        "re-evaluated high performers, per schedule, with Spearman's rho.",
+        "re-evaluated bodies (by default the top 5 % by fitness), per schedule, with "
+        "Spearman's rho; bodies whose fit does not identify alpha are left out.",
     )
     rows, plt = [], _plt()
     fig, ax = plt.subplots(figsize=(6, 4.2))
@@ -160,6 +168,7 @@ def survivor_ranking(runs, groups, colors, out) -> Section:
         sec.missing = "no generation has a true potential for every member yet."
         return sec
     ax.set(xlabel="generation", ylabel="mean survivor rank by true potential")
+    _integer_x(ax)
     ax.legend(fontsize=8)
     sec.image = _save(fig, out, "survivor_ranking.png")
     sec.body = _table(["schedule", "generations", "mean survivor rank", "ideal"], rows)
@@ -202,7 +211,8 @@ def mi_generations(runs, groups, colors, out) -> Section:
     sec = Section(
         "MI per generation",
         "Left: average MI of the bodies first evaluated in each generation. Right: "
-        "population-average MI of the survivors, mean over seeds with a ± std band.",
+        "population-average MI of the survivors, mean over seeds with a ± std band. Only "
+        "alphas the fit identifies (learncurve status ok or declining) enter the means.",
     )
     plt = _plt()
     fig, (a1, a2) = plt.subplots(1, 2, figsize=(10, 3.8))
@@ -228,6 +238,7 @@ def mi_generations(runs, groups, colors, out) -> Section:
                      _fmt(float(np.nanmean(sv_m)))])  # fmt: skip
     a1.set(xlabel="generation", ylabel="mean MI of evaluated bodies")
     a2.set(xlabel="generation", ylabel="mean MI of survivors")
+    _integer_x(a1, a2)
     a1.legend(fontsize=8)
     sec.image = _save(fig, out, "mi_generations.png")
     sec.body = _table(["schedule", "generations", "mean MI (evaluated)", "mean MI (survivors)"],

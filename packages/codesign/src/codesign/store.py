@@ -52,12 +52,27 @@ CREATE TABLE pseudo_steps(
     PRIMARY KEY(generation, step));
 CREATE TABLE evaluations(
     generation INTEGER NOT NULL, body_id INTEGER NOT NULL, budget INTEGER NOT NULL,
-    fitness REAL, alpha REAL, potential REAL, survived INTEGER NOT NULL,
+    fitness REAL, alpha REAL, potential REAL, status TEXT NOT NULL, survived INTEGER NOT NULL,
     PRIMARY KEY(generation, body_id));
 CREATE TABLE reevaluations(
     body_id INTEGER PRIMARY KEY, iterations INTEGER NOT NULL, fitness REAL,
     potential REAL, alpha REAL, status TEXT NOT NULL);
 """
+
+
+def _columns(conn: sqlite3.Connection) -> dict[str, list[str]]:
+    tables = [r[0] for r in conn.execute("SELECT name FROM sqlite_master WHERE type='table'")]
+    return {t: [c[1] for c in conn.execute(f"PRAGMA table_info({t})")] for t in sorted(tables)}
+
+
+def _expected_columns() -> dict[str, list[str]]:
+    conn = sqlite3.connect(":memory:")
+    for stmt in SCHEMA.split(";"):
+        if stmt.strip():
+            conn.execute(stmt)
+    cols = _columns(conn)
+    conn.close()
+    return cols
 
 
 class StoreError(RuntimeError):
@@ -146,6 +161,12 @@ class RunStore:
         if rows.get("format") != FORMAT:
             conn.close()
             raise StoreError(f"{db} is not a codesign run (format {rows.get('format')!r})")
+        if _columns(conn) != _expected_columns():
+            conn.close()
+            raise StoreError(
+                f"{db} was written by another codesign version (its tables differ from "
+                f"{FORMAT}'s); open it with that version"
+            )
         try:
             config = RunConfig.from_mapping(json.loads(rows["config"])).validate()
         except (KeyError, ValueError) as exc:
@@ -327,7 +348,7 @@ class RunStore:
                 )
             for m in members:
                 self.conn.execute(
-                    "INSERT INTO evaluations VALUES (?, ?, ?, ?, ?, ?, ?)",
+                    "INSERT INTO evaluations VALUES (?, ?, ?, ?, ?, ?, ?, ?)",
                     (
                         generation,
                         int(m),
@@ -335,13 +356,14 @@ class RunStore:
                         _real(record.fitness[m]),
                         _real(record.alpha[m]),
                         _real(record.potential[m]),
+                        str(record.status[m]),
                         int(m in survivors),
                     ),
                 )
 
     def evaluations(self) -> list[dict]:
         rows = self.conn.execute(
-            "SELECT generation, body_id, budget, fitness, alpha, potential, survived "
+            "SELECT generation, body_id, budget, fitness, alpha, potential, status, survived "
             "FROM evaluations ORDER BY generation, body_id"
         )
         return [
@@ -352,9 +374,10 @@ class RunStore:
                 "fitness": _num(f),
                 "alpha": _num(a),
                 "potential": _num(p),
+                "status": st,
                 "survived": bool(s),
             }
-            for g, b, c, f, a, p, s in rows
+            for g, b, c, f, a, p, st, s in rows
         ]
 
     def pseudo_steps(self) -> list[dict]:
