@@ -5,7 +5,8 @@ from variant builds: the package source is copied to a temporary folder, one par
 substep is removed from ``_kernels.py`` by a textual edit, and each variant steps the same
 world in its own process (best of ``--repeats``). A part's cost is the time the full build
 takes minus the time without it. The variants' physics is wrong on purpose; only their time
-is used.
+is used, and a variant's physics can change how much work the others do (a body without
+projection moves differently), which the last line reports as interactions.
 
 Run: python benchmarks/sim_breakdown.py [--task Carrier-v0] [--steps 400]
 """
@@ -35,6 +36,24 @@ VARIANTS = {
             "        for oi in range(o0, o0):\n            count = 0",
         ),
         ("        _narrow(cx, buf, n)\n        # 2.", "        # 2."),
+    ],
+    "  of which: terrain pairs (broad phase)": [
+        (
+            "                    n = _static_pairs(cx, buf, n, ox, oj, oi, False)\n",
+            "                    pass\n",
+        ),
+        (
+            "                    n = _static_pairs(cx, buf, n, ox, oi, oj, True)\n",
+            "                    pass\n",
+        ),
+    ],
+    "  of which: narrow phase": [
+        ("        _narrow(cx, buf, n)\n        # 2.", "        # 2."),
+        (
+            "                            _narrow(cx, buf, n)\n",
+            "                            pass\n",
+        ),
+        ("                _narrow(cx, buf, n)\n", "                pass\n"),
     ],
     "rest-length relaxation": [
         ("            rest[i] = d + K.RELAX * (goal[aspr[i]] - d)\n", "            pass\n"),
@@ -104,15 +123,19 @@ def main() -> None:
         print(f"{args.task}, one world: {full:.2f} us per substep ({rate:,.0f} env steps/s)")
         print(f"{'part':<44}{'us/substep':>11}{'share':>8}")
         rest = full
-        for name, edits in VARIANTS.items():
-            root = build(Path(tmp) / name.split()[0], edits)
+        for i, (name, edits) in enumerate(VARIANTS.items()):
+            root = build(Path(tmp) / f"v{i}", edits)
             t = time_variant(root, args.task, args.steps, args.repeats)
             cost = full - t
-            rest -= cost
+            if not name.startswith(" "):  # sub-parts are already in their part
+                rest -= cost
             print(f"{name:<44}{cost:>11.2f}{cost / full:>8.0%}")
-        print(
-            f"{'bookkeeping (actions, velocities, snapshots)':<44}{rest:>11.2f}{rest / full:>8.0%}"
-        )
+        every = [e for n, v in VARIANTS.items() if not n.startswith(" ") for e in v]
+        alone = time_variant(build(Path(tmp) / "none", every), args.task, args.steps, args.repeats)
+        name = "bookkeeping (all parts off: actions, velocities)"
+        print(f"{name:<44}{alone:>11.2f}{alone / full:>8.0%}")
+        name = "interactions (full - parts - bookkeeping)"
+        print(f"{name:<44}{rest - alone:>11.2f}{(rest - alone) / full:>8.0%}")
 
 
 if __name__ == "__main__":

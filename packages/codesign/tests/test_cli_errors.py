@@ -103,3 +103,21 @@ def test_config_file_errors_and_unknown_keys(tmp_path):
     )
     assert "L must be <= U, got L=50 > U=40" in out.output
     assert not (tmp_path / "r").exists()
+
+
+def test_a_failure_inside_training_is_one_line_and_logged(tmp_path, monkeypatch):
+    import codesign.workers as w
+
+    def broken(job, progress=None):
+        raise FloatingPointError("the simulator exploded")
+
+    monkeypatch.setattr(w, "run_segment", broken)
+    out = run_cli(
+        "run", "--preset", "quick", "--workers", "1", "--quiet", "--out", str(tmp_path / "r")
+    )
+    assert out.exit_code == 1
+    assert "training failed: FloatingPointError: the simulator exploded" in out.output
+    assert "Traceback" not in out.output
+    log = (tmp_path / "r" / "errors.log").read_text()
+    assert "Traceback" in log
+    assert "the simulator exploded" in log

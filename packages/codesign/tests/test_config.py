@@ -32,6 +32,8 @@ def test_presets_are_valid(name):
         ({"budget": 10, "population": 25}, r"budget \(10\) must be at least the population"),
         ({"eval_interval": 0}, "eval_interval"),
         ({"min_survivors": 30}, "min_survivors"),
+        ({"L": 20, "eval_interval": 50}, "before the first learning-curve point"),
+        ({"schedule": "fixed:10", "eval_interval": 50}, "budget 10, before the first"),
     ],
 )
 def test_bad_settings_name_the_problem(values, match):

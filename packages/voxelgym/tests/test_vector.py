@@ -87,10 +87,10 @@ def test_vector_env_validates_input():
 def test_pad_to_a_fixed_size_changes_nothing_but_the_padding():
     bodies = BODIES[:2]
     pad = voxelgym.max_dims("Carrier-v0")
-    assert pad == (78, 25)  # full 5x5 grid: 36 points, 25 actuators
+    assert pad == (110, 25)  # 6 + 2 x 52 points, 25 actuators
     plain = voxelgym.VoxelVectorEnv(bodies, "Carrier-v0")
     padded = voxelgym.VoxelVectorEnv(bodies, "Carrier-v0", pad_to=pad)
-    assert padded.single_observation_space.shape == (78,)
+    assert padded.single_observation_space.shape == (110,)
     assert padded.single_action_space.shape == (25,)
     d, m = plain.single_observation_space.shape[0], plain.single_action_space.shape[0]
     o1, _ = plain.reset(seed=0)
@@ -107,3 +107,39 @@ def test_pad_to_a_fixed_size_changes_nothing_but_the_padding():
         np.testing.assert_array_equal(r2[1], r1[1])
     with pytest.raises(ValueError, match="smaller than the bodies need"):
         voxelgym.VoxelVectorEnv(bodies, "Carrier-v0", pad_to=(10, 2))
+
+
+def _connected(g: np.ndarray) -> bool:
+    cells = {(int(r), int(c)) for r, c in np.argwhere(g > 0)}
+    if not cells:
+        return False
+    todo, seen = [next(iter(cells))], set()
+    while todo:
+        r, c = todo.pop()
+        if (r, c) in seen:
+            continue
+        seen.add((r, c))
+        todo += [n for n in ((r + 1, c), (r - 1, c), (r, c + 1), (r, c - 1)) if n in cells]
+    return seen == cells
+
+
+def test_max_dims_bounds_every_body_including_diagonal_contacts():
+    """Bodies whose cells touch diagonally have more points than the full grid."""
+    rng = np.random.default_rng(3)
+    bodies = []
+    while len(bodies) < 60:
+        g = np.where(rng.random((5, 5)) < 0.45, 0, rng.integers(3, 5, (5, 5)))
+        if _connected(g):
+            bodies.append(g)
+    stairs = np.array(
+        [[3, 3, 0, 0, 0], [0, 3, 3, 0, 0], [0, 0, 3, 3, 0], [0, 0, 0, 3, 3], [0, 0, 0, 0, 3]]
+    )  # side-connected, every bend a diagonal split
+    bodies.append(stairs)
+    for task in voxelgym.TASKS:
+        full = voxelgym.VoxelVectorEnv([np.full((5, 5), 4)], task).obs_dims[0]
+        env = voxelgym.VoxelVectorEnv(bodies, task)
+        obs_max, act_max = voxelgym.max_dims(task)
+        assert env.obs_dims.max() <= obs_max
+        assert env.action_dims.max() <= act_max
+        assert env.obs_dims.max() > full  # the full grid is not the largest body
+        voxelgym.VoxelVectorEnv(bodies, task, pad_to=(obs_max, act_max))

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 import os
 import sys
 from pathlib import Path
@@ -135,10 +136,14 @@ def run(config_file, preset_name, out, workers, quiet, log, **options) -> None:
 
 
 def _done(summary) -> None:
+    best = (
+        f"{summary.best_fitness:.4f} (body {summary.best_body})"
+        if math.isfinite(summary.best_fitness)
+        else "n/a (no learning-curve point was recorded)"
+    )
     click.echo(
         f"done: {summary.evaluations} bodies in {summary.generations} generations, "
-        f"{summary.cumulative_iterations} PPO iterations; best fitness "
-        f"{summary.best_fitness:.4f} (body {summary.best_body}).\n"
+        f"{summary.cumulative_iterations} PPO iterations; best fitness {best}.\n"
         f"results: {summary.folder}/run.sqlite  (codesign show {summary.folder})"
     )
 

@@ -120,6 +120,15 @@ class RunConfig:
             ),
             (self.reevaluate_iterations >= 1, "reevaluate_iterations must be >= 1"),
         ]
+        first = {"adacontrol": self.L, "fixed": int(arg) if kind == "fixed" else 0,
+                 "fitcontrol": self.fit_min}[kind]  # fmt: skip
+        checks.append(
+            (
+                first >= self.eval_interval,
+                f"the first selection happens at budget {first}, before the first learning-curve"
+                f" point (eval_interval {self.eval_interval}): lower --eval-interval",
+            )
+        )
         for ok, message in checks:
             if not ok:
                 raise ConfigError(message)

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 import sys
 import time
 
@@ -22,6 +23,11 @@ class QuietReporter:
     def message(self, text: str) -> None: ...
 
     def close(self) -> None: ...
+
+
+def _best(info: dict) -> str:
+    f = info["best_fitness"]
+    return f"{f:.3f} (body {info['best_body']})" if math.isfinite(f) else "n/a (no evaluation yet)"
 
 
 def _budget_text(start: int, target: int) -> str:
@@ -62,8 +68,8 @@ class PlainReporter(QuietReporter):
     def generation_done(self, generation, info) -> None:
         self._say(
             f"generation {generation}: {info['evaluations']}/{info['budget']} bodies, budget "
-            f"{info['final_budget']}, best fitness {info['best_fitness']:.3f} "
-            f"(body {info['best_body']}), {info['cumulative_iterations']} PPO iterations"
+            f"{info['final_budget']}, best fitness {_best(info)}, "
+            f"{info['cumulative_iterations']} PPO iterations"
         )
 
     def message(self, text: str) -> None:
@@ -133,8 +139,7 @@ class RichReporter(QuietReporter):
             self.progress.update(self.bodies, completed=info["evaluations"])
         self.console.print(
             f"generation {generation}: budget {info['final_budget']}, best fitness "
-            f"{info['best_fitness']:.3f} (body {info['best_body']}), "
-            f"{info['cumulative_iterations']} PPO iterations"
+            f"{_best(info)}, {info['cumulative_iterations']} PPO iterations"
         )
 
     def message(self, text: str) -> None:

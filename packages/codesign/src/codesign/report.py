@@ -42,9 +42,18 @@ def _label(key: tuple[str, str]) -> str:
     return f"{key[1]} ({key[0]})"
 
 
+MARKERS = "osD^vP*X<>"
+
+
 def _colors(groups) -> dict:
     cmap = _plt().get_cmap("tab10")
     return {k: cmap(i % 10) for i, k in enumerate(groups)}
+
+
+def _marker(colors: dict, key) -> str:
+    """One marker per group: runs of different schedules share bodies (same seed, same first
+    generation), so their points coincide and colour alone would hide one of them."""
+    return MARKERS[list(colors).index(key) % len(MARKERS)]
 
 
 def _fmt(x: float, digits: int = 3) -> str:
@@ -92,7 +101,9 @@ def mi_vs_potential(runs, groups, colors, out) -> Section:
         if not x:
             continue
         rho, p, n = an.spearman(x, y)
-        ax.scatter(x, y, color=colors[key], label=f"{_label(key)}: rho={_fmt(rho)}", s=20)
+        ax.scatter(x, y, color=colors[key], marker=_marker(colors, key), s=28, alpha=0.75,
+                   facecolors="none" if list(colors).index(key) % 2 else None,
+                   label=f"{_label(key)}: rho={_fmt(rho)}")  # fmt: skip
         rows.append([_label(key), n, _fmt(rho), _fmt(p)])
     if not rows:
         plt.close(fig)
@@ -126,7 +137,8 @@ def weak_vs_true(runs, groups, colors, out) -> Section:
         p = math.nan
         if ok.sum() >= 2 and np.ptp(wa[ok] - ta[ok]) > 0:
             p = float(stats.ttest_rel(wa[ok], ta[ok]).pvalue)
-        ax.scatter(wa, ta, color=colors[key], s=20, label=f"{_label(key)}: p={_fmt(p)}")
+        ax.scatter(wa, ta, color=colors[key], marker=_marker(colors, key), s=28, alpha=0.75,
+                   label=f"{_label(key)}: p={_fmt(p)}")  # fmt: skip
         lo, hi = min(lo, wa[ok].min(), ta[ok].min()), max(hi, wa[ok].max(), ta[ok].max())
         rows.append([_label(key), int(ok.sum()), _fmt(float(np.mean(ta[ok] - wa[ok]))), _fmt(p)])
     if not rows:
@@ -365,11 +377,13 @@ def cow(runs, groups, colors, out) -> Section:
         mi = np.array([p["mi"] for p in pts], float)
         for ax, name in zip(axes, ("cow", "empty", "soft"), strict=True):
             x = np.array([p[name] for p in pts], float)
-            ax.scatter(x, mi, color=colors[key], s=14, alpha=0.7, label=_label(key))
-        rows.append(
-            [_label(key), len(pts)]
-            + [_fmt(an.spearman([p[n] for p in pts], mi)[0]) for n in ("cow", "empty", "soft")]
-        )
+            ax.scatter(x, mi, color=colors[key], marker=_marker(colors, key), s=18, alpha=0.7,
+                       label=_label(key))  # fmt: skip
+        cells = []
+        for name in ("cow", "empty", "soft"):
+            rho, _, n = an.spearman([p[name] for p in pts], mi)
+            cells.append(f"{_fmt(rho)} (n={n})")
+        rows.append([_label(key), len(pts), *cells])
     if not rows:
         plt.close(fig)
         sec.missing = "no evaluation episodes stored."
@@ -395,6 +409,7 @@ def build(folders: Sequence, out: str | Path) -> Path:
 
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", UserWarning)  # log axes with few points
+        warnings.simplefilter("ignore", RuntimeWarning)  # means of empty groups: shown as n/a
         sections = [
             best_curves(runs, groups, colors, out),
             learning_curves(runs, groups, colors, out),

@@ -10,6 +10,7 @@ on from its last committed training segment.
 from __future__ import annotations
 
 import math
+from contextlib import contextmanager
 from dataclasses import dataclass
 
 import adacontrol as ac
@@ -19,7 +20,7 @@ from codesign import __version__
 from codesign.config import RunConfig
 from codesign.curvetrainer import StoredTrainer
 from codesign.store import RunStore, StoreError
-from codesign.workers import executor
+from codesign.workers import WorkerError, executor
 
 
 def make_schedule(cfg: RunConfig):
@@ -47,6 +48,19 @@ def make_population(cfg: RunConfig) -> me.Population:
         min_survivors=cfg.min_survivors,
     )
     return me.Population(ga, seed=cfg.seed)
+
+
+@contextmanager
+def _logged_errors(store: RunStore):
+    """A failure inside training: its traceback goes to ``errors.log`` in the run folder and
+    the error says where; everything committed stays, so the run can be resumed."""
+    try:
+        yield
+    except WorkerError as exc:
+        log = store.folder / "errors.log"
+        with open(log, "a") as f:
+            f.write(f"{exc}\n{exc.details}\n")
+        raise WorkerError(f"{exc} (traceback in {log}; committed work is kept)") from None
 
 
 @dataclass
@@ -83,7 +97,7 @@ def _execute(store: RunStore, workers: int, reporter, resumed: bool) -> RunSumma
     gen, cumulative = 0, 0
     best: tuple[float, int | None] = (-math.inf, None)
     try:
-        with executor(workers) as ex:
+        with _logged_errors(store), executor(workers) as ex:
             trainer = StoredTrainer(store, "run", ex, reporter)
             while not pop.done:
                 store.add_bodies(pop.members)
@@ -171,7 +185,7 @@ def reevaluate(
         reporter.message(
             f"re-evaluating {len(chosen)} bodies for {iterations} iterations: {chosen}"
         )
-        with executor(workers) as ex:
+        with _logged_errors(store), executor(workers) as ex:
             trainer = StoredTrainer(store, "reeval", ex, reporter, bodies)
             trainer.train(chosen, iterations)
         its, rets = zip(*(trainer.curve(b) for b in chosen), strict=True)

@@ -20,7 +20,11 @@ Progress = Callable[[int, int], None]  # (job index, iterations done)
 
 
 class WorkerError(RuntimeError):
-    """A worker failed; the message carries its traceback's last line."""
+    """A worker failed: the message is one line, ``details`` the worker's traceback."""
+
+    def __init__(self, message: str, details: str = "") -> None:
+        super().__init__(message)
+        self.details = details
 
 
 def _worker_main(conn: Connection) -> None:
@@ -42,8 +46,7 @@ def _worker_main(conn: Connection) -> None:
         except (BrokenPipeError, EOFError, OSError):
             return
         except Exception as exc:  # reported to the parent, which raises WorkerError
-            tb = traceback.format_exc()
-            conn.send(("error", index, f"{type(exc).__name__}: {exc}\n{tb}"))
+            conn.send(("error", index, (f"{type(exc).__name__}: {exc}", traceback.format_exc())))
 
 
 class LocalExecutor:
@@ -62,6 +65,10 @@ class LocalExecutor:
                 run_segment(job, None if progress is None else lambda n, i=i: progress(i, n))
                 for i, job in enumerate(jobs)
             ]
+        except Exception as exc:  # same report as a worker process gives
+            raise WorkerError(
+                f"training failed: {type(exc).__name__}: {exc}", traceback.format_exc()
+            ) from exc
         finally:
             torch.set_num_threads(threads)
 
@@ -115,7 +122,7 @@ class ProcessExecutor(LocalExecutor):
                     del busy[conn]
                     idle.append(conn)
                 else:
-                    raise WorkerError(f"a worker failed: {payload}")
+                    raise WorkerError(f"a worker failed: {payload[0]}", payload[1])
         return results
 
     def close(self) -> None:

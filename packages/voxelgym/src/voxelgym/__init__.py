@@ -39,12 +39,21 @@ def env_id(task_name: str) -> str:
 
 
 def max_dims(task_name: str, shape: tuple[int, int] = (5, 5)) -> tuple[int, int]:
-    """Largest ``(observation size, action size)`` of any body of ``shape`` on a task: those
-    of the full grid of actuators (most points, most actuators)."""
+    """Upper bounds of ``(observation size, action size)`` over all bodies of ``shape`` with
+    full connectivity on a task.
+
+    Observations grow by 2 per point. Cells share a corner point only through a common side,
+    so a lattice corner becomes two points where exactly two diagonal cells meet: at most
+    ``(h + 1)(w + 1)`` corners plus one extra point per interior corner, ``(h - 1)(w - 1)``
+    (52 for 5x5, where the full grid has 36). Actions are at most one per cell.
+    """
     import numpy as np
 
-    env = VoxelVectorEnv([np.full(shape, 4)], task_name)
-    return int(env.obs_dims[0]), int(env.action_dims[0])
+    h, w = shape
+    env = VoxelVectorEnv([np.full(shape, 4)], task_name)  # every corner shared once
+    full_points = (h + 1) * (w + 1)
+    max_points = full_points + (h - 1) * (w - 1)
+    return int(env.obs_dims[0]) + 2 * (max_points - full_points), h * w
 
 
 register_envs()
