@@ -34,7 +34,14 @@ def make_run(
     """``generations``: dicts with ``members`` (ids), ``fitness``, ``alpha`` (dicts by id),
     ``survivors`` (ids) and ``iterations`` (PPO iterations trained in the generation)."""
     cfg = RunConfig.from_mapping(
-        {"task": "Walker-v0", "schedule": schedule, "seed": seed, "budget": 100, "population": 4}
+        {
+            "task": "Walker-v0",
+            "schedule": schedule,
+            "seed": seed,
+            "budget": 100,
+            "population": 4,
+            "eval_interval": 5,
+        }
     )
     store = RunStore.create(folder, cfg, "test")
     grids = grids or {}
