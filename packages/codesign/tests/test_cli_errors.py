@@ -121,3 +121,21 @@ def test_a_failure_inside_training_is_one_line_and_logged(tmp_path, monkeypatch)
     log = (tmp_path / "r" / "errors.log").read_text()
     assert "Traceback" in log
     assert "the simulator exploded" in log
+
+
+def test_a_folder_in_use_is_refused(tmp_path):
+    from codesign.config import RunConfig
+    from codesign.store import RunStore
+
+    folder = tmp_path / "r"
+    holder = RunStore.create(folder, RunConfig(), "test")
+    holder.lock()  # as a running `codesign run` holds it
+    try:
+        for cmd in (["resume", str(folder)], ["reevaluate", str(folder)]):
+            out = run_cli(*cmd)
+            assert out.exit_code == 1
+            assert "in use by another codesign process" in out.output
+    finally:
+        holder.close()
+    out = run_cli("show", str(folder))  # reading needs no lock
+    assert out.exit_code == 0, out.output

@@ -77,12 +77,14 @@ class RunSummary:
 def start(folder, config: RunConfig, workers: int, reporter) -> RunSummary:
     """Create a run folder and run it to the end."""
     store = RunStore.create(folder, config.validate(), __version__)
+    store.lock()
     return _execute(store, workers, reporter, resumed=False)
 
 
 def resume(folder, workers: int, reporter) -> RunSummary:
     """Continue a run folder (killed at any moment) with its stored config."""
     store = RunStore.open(folder)
+    store.lock()
     store.remove_orphan_files()
     return _execute(store, workers, reporter, resumed=True)
 
@@ -167,6 +169,7 @@ def reevaluate(
     """Retrain chosen bodies from scratch for ``iterations`` (strong control) and store their
     fitness, fitted true potential A and MI alpha; resumable like a run."""
     store = RunStore.open(folder)
+    store.lock()
     try:
         store.remove_orphan_files()
         cfg = store.config

@@ -25,6 +25,7 @@ from codesign.config import RunConfig
 FORMAT = "codesign-run/1"
 DB_NAME = "run.sqlite"
 CONTROLLERS = "controllers"
+LOCK_NAME = ".lock"
 
 SCHEMA = """
 CREATE TABLE meta(key TEXT PRIMARY KEY, value TEXT NOT NULL);
@@ -175,8 +176,30 @@ class RunStore:
         (folder / CONTROLLERS).mkdir(exist_ok=True)
         return cls(folder, conn, config)
 
+    def lock(self) -> None:
+        """Take the folder for writing: a second ``run``/``resume``/``reevaluate`` on the same
+        folder stops with a clear error. The OS drops the lock when the process dies (kill -9
+        included), so a killed run can be resumed at once."""
+        try:
+            import fcntl
+        except ImportError:  # not POSIX: no guard
+            return
+        self._lock = open(self.folder / LOCK_NAME, "w")  # noqa: SIM115 (held while open)
+        try:
+            fcntl.flock(self._lock, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except OSError:
+            self._lock.close()
+            self.conn.close()
+            raise StoreError(
+                f"{self.folder} is in use by another codesign process (run, resume or "
+                "reevaluate); wait for it or stop it first"
+            ) from None
+
     def close(self) -> None:
         self.conn.close()
+        lock = getattr(self, "_lock", None)
+        if lock is not None:
+            lock.close()
 
     def __enter__(self) -> RunStore:
         return self
