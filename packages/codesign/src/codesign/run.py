@@ -99,7 +99,8 @@ def _execute(store: RunStore, workers: int, reporter, resumed: bool) -> RunSumma
     gen, cumulative = 0, 0
     best: tuple[float, int | None] = (-math.inf, None)
     try:
-        with _logged_errors(store), executor(workers) as ex:
+        # never more processes than bodies a segment can hold
+        with _logged_errors(store), executor(min(workers, cfg.population)) as ex:
             trainer = StoredTrainer(store, "run", ex, reporter)
             while not pop.done:
                 store.add_bodies(pop.members)
@@ -188,7 +189,7 @@ def reevaluate(
         reporter.message(
             f"re-evaluating {len(chosen)} bodies for {iterations} iterations: {chosen}"
         )
-        with _logged_errors(store), executor(workers) as ex:
+        with _logged_errors(store), executor(min(workers, len(chosen))) as ex:
             trainer = StoredTrainer(store, "reeval", ex, reporter, bodies)
             trainer.train(chosen, iterations)
         its, rets = zip(*(trainer.curve(b) for b in chosen), strict=True)
