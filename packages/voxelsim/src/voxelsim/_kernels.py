@@ -111,12 +111,23 @@ def _narrow(cx, buf, n):
     The broad phase only collects the overlapping pairs, in canonical order; this one loop
     applies the contact response to all of them (the body of resolve is written inline: a
     call per pair with the arrays it needs costs more than the test itself).
-    ``cx = (pos, u, coll, boxes, corners, surface, ends, static)``.
+    ``cx = (pos, u, coll, boxes, corners, surface, ends, static, mirror, free, stamps, w)``.
     """
-    pos, u, coll, boxes, corners, surface, ends, static = cx
+    pos, u, coll, boxes, corners, surface, ends, static, mirror, free, stamps, w = cx
+    stamp = stamps[w]
+    contact, skip = False, False
     for j in range(2 * n):
+        li = buf[j // 2, 2]  # candidate-list index of the pair, -1 if not listed
         a, b = buf[j // 2, 0], buf[j // 2, 1]
         if static[a] and static[b]:
+            continue
+        if j % 2 == 0:
+            # A self-contact pair (b, a) repeats the tests of (a, b) with the same positions
+            # (spec 5.2's doubled self-contacts): if (a, b) made no contact in this substep,
+            # (b, a) makes none either, and skipping it changes no number.
+            contact = False
+            skip = li >= 0 and 0 <= mirror[li] < li and free[mirror[li]] == stamp
+        if skip:
             continue
         main, ref = (a, b) if j % 2 == 0 else (b, a)
         r0, r1, r2, r3 = corners[ref, 0], corners[ref, 1], corners[ref, 2], corners[ref, 3]
@@ -184,10 +195,13 @@ def _narrow(cx, buf, n):
             coll[qa, 1] -= ffy / 2
             coll[qb, 0] -= ffx / 2
             coll[qb, 1] -= ffy / 2
+            contact = True
+        if j % 2 == 1 and li >= 0 and not contact:
+            free[li] = stamp
 
 
 @jit
-def _push(static, buf, n, a, b):
+def _push(static, buf, n, a, b, k=-1):
     """Append an overlapping pair to the narrow-phase buffer (the caller flushes when full).
 
     Pairs of two cells none of whose points can move are dropped: their forces act on
@@ -199,6 +213,7 @@ def _push(static, buf, n, a, b):
         return n
     buf[n, 0] = a
     buf[n, 1] = b
+    buf[n, 2] = k
     n += 1
     return n
 
@@ -289,6 +304,7 @@ def _build_pairs(topo, st, w):
             if topo.obj_static[oi] or topo.obj_static[oj]:
                 continue
             robot_self = oi == oj and topo.obj_robot[oi]
+            k0 = k
             for ia in range(obj_surf[oi], obj_surf[oi + 1]):
                 a = surf_cells[ia]
                 for ib in range(obj_surf[oj], obj_surf[oj + 1]):
@@ -300,7 +316,15 @@ def _build_pairs(topo, st, w):
                         pairs[base + k, 1] = b
                         far = abs(rc[a, 0] - rc[b, 0]) > 1 or abs(rc[a, 1] - rc[b, 1]) > 1
                         pair_count[base + k] = robot_self and far
+                        st.pair_mirror[base + k] = -1
                     k += 1
+            if oi == oj and k <= cap:  # self pairs: link (a, b) and (b, a)
+                for i in range(base + k0, base + k):
+                    for j in range(base + k0, i):
+                        if pairs[j, 0] == pairs[i, 1] and pairs[j, 1] == pairs[i, 0]:
+                            st.pair_mirror[i] = j
+                            st.pair_mirror[j] = i
+                            break
     st.pair_seg[w, seg] = k
     st.overflow[w] = k > cap
     st.list_ok[w] = True
@@ -338,7 +362,7 @@ def _listed_pairs(cx, buf, n, pairs, pair_count, lo, hi):
     for k in range(lo, hi):
         a, b = pairs[k, 0], pairs[k, 1]
         if _overlap(boxes, a, b):
-            n = _push(static, buf, n, a, b)
+            n = _push(static, buf, n, a, b, k)
             if n == buf.shape[0]:  # full: run the narrow phase, keep collecting
                 _narrow(cx, buf, n)
                 n = 0
@@ -532,7 +556,20 @@ def _step_world(topo, st, w, action):
         topo.spr_b,
         topo.rest0,
     )
-    cx = (pos, u, coll, st.boxes, corners, topo.cell_surface, topo.cell_ends, topo.cell_static)
+    cx = (
+        pos,
+        u,
+        coll,
+        st.boxes,
+        corners,
+        topo.cell_surface,
+        topo.cell_ends,
+        topo.cell_static,
+        st.pair_mirror,
+        st.pair_free,
+        st.stamp,
+        w,
+    )
     ox = (
         topo.obj_surf,
         topo.surf_cells,
@@ -551,6 +588,7 @@ def _step_world(topo, st, w, action):
     boxes, pairs, pair_count, pair_seg = st.boxes, st.pairs, st.pair_count, st.pair_seg
     buf = st.narrow[w]
     for _ in range(K.SUBSTEPS):
+        st.stamp[w] += 1  # new substep: no pair is known to be contact-free yet
         # 1. collision forces from the current state (spec 5) and the instability verdict
         for i in range(p0, p1):
             coll[i, 0] = 0.0

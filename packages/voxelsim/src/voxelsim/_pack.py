@@ -94,7 +94,10 @@ class State(NamedTuple):
     pair_seg: np.ndarray  # (B, n_object_pairs + 1) list segment of each object pair
     list_ok: np.ndarray  # (B,) the pair list is valid
     overflow: np.ndarray  # (B,) the list overflowed: brute force until the next rebuild
-    narrow: np.ndarray  # (B, NARROW, 2) overlapping pairs collected for the narrow phase
+    narrow: np.ndarray  # (B, NARROW, 3) overlapping pairs (a, b, list index or -1) collected
+    pair_mirror: np.ndarray  # (cap,) list index of a self-contact pair's mirror (b, a), or -1
+    pair_free: np.ndarray  # (cap,) stamp of the substep in which the pair made no contact
+    stamp: np.ndarray  # (B,) substep counter for pair_free
 
 
 def _offsets(counts: Sequence[int]) -> np.ndarray:
@@ -283,5 +286,8 @@ def new_state(models: Sequence[WorldModel], topo: Topology) -> State:
         pair_seg=np.zeros((len(models), n_seg + 1), dtype=np.int64),
         list_ok=np.zeros(len(models), dtype=bool),
         overflow=np.zeros(len(models), dtype=bool),
-        narrow=np.zeros((len(models), NARROW_BUFFER, 2), dtype=np.int64),
+        narrow=np.zeros((len(models), NARROW_BUFFER, 3), dtype=np.int64),
+        pair_mirror=np.full(int(topo.w_pcap[-1]), -1, dtype=np.int64),
+        pair_free=np.full(int(topo.w_pcap[-1]), -1, dtype=np.int64),
+        stamp=np.zeros(len(models), dtype=np.int64),
     )
