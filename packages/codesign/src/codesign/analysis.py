@@ -109,14 +109,22 @@ def weak_vs_true(run: RunData) -> dict:
     """Fitness under the run's schedule against true potential for re-evaluated bodies, with
     a two-tailed paired t-test (does weak control misjudge the bodies?)."""
     ids = [b for b in sorted(run.reeval) if b in run.final]
-    weak = np.array([run.final[b]["fitness"] for b in ids], float)
-    true = np.array([run.true_potential(b) for b in ids], float)
-    ok = np.isfinite(weak) & np.isfinite(true)
-    t, p = math.nan, math.nan
-    if ok.sum() >= 2 and np.ptp(weak[ok] - true[ok]) > 0:
-        res = stats.ttest_rel(weak[ok], true[ok])
-        t, p = float(res.statistic), float(res.pvalue)
-    return {"ids": ids, "weak": weak.tolist(), "true": true.tolist(), "t": t, "p": p}
+    weak = [run.final[b]["fitness"] for b in ids]
+    true = [run.true_potential(b) for b in ids]
+    t, p, _ = paired_t(weak, true)
+    return {"ids": ids, "weak": weak, "true": true, "t": t, "p": p}
+
+
+def paired_t(a: Sequence[float], b: Sequence[float]) -> tuple[float, float, int]:
+    """Two-tailed paired t statistic, p-value and n over finite pairs (NaN when n < 2 or the
+    differences are constant)."""
+    a, b = np.asarray(a, float), np.asarray(b, float)
+    ok = np.isfinite(a) & np.isfinite(b)
+    n = int(ok.sum())
+    if n < 2 or np.ptp(a[ok] - b[ok]) == 0:
+        return math.nan, math.nan, n
+    res = stats.ttest_rel(a[ok], b[ok])
+    return float(res.statistic), float(res.pvalue), n
 
 
 def survivor_ranks(run: RunData) -> list[dict]:
@@ -170,11 +178,12 @@ def mi_per_generation(run: RunData) -> list[dict]:
     return out
 
 
-def best_so_far(run: RunData) -> dict:
+def best_so_far(run: RunData, use_true: bool | None = None) -> dict:
     """After each generation: evaluations, cumulative PPO iterations and the best true
     potential among the re-evaluated bodies evaluated so far (``measure`` "true potential"),
-    or the best fitness when the run has no re-evaluation (``measure`` "fitness")."""
-    use_true = bool(run.reeval)
+    or the best fitness (``measure`` "fitness"). ``use_true`` defaults to whether the run has
+    re-evaluations; ``False`` asks for fitness (to compare runs of which some lack them)."""
+    use_true = bool(run.reeval) if use_true is None else use_true
     evals, iters, best = [], [], []
     value = -math.inf
     for g in sorted(run.generations):

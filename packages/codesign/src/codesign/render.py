@@ -9,7 +9,7 @@ from pathlib import Path
 import numpy as np
 
 from codesign.store import RunStore, StoreError
-from codesign.training import _load, ppo_config
+from codesign.training import _load, evaluation_episode, ppo_config
 
 VOXEL_COLORS = {0: "#ffffff", 1: "#262626", 2: "#bdbdbd", 3: "#fe9e44", 4: "#86b7e8"}
 
@@ -67,18 +67,21 @@ def animate(folder, body: int | None, iterations: int | None, out, every: int = 
     )
     trainer = pl.PopulationTrainer(env, view, 1, ppo, keys=[state["key"]])
     trainer.load_member(0, state)
-    raw, _ = view.reset(seed=0)
-    frames, total, steps = [view.render()[0]], 0.0, 0
-    while True:
-        raw, rew, term, trunc, _ = view.step(trainer.act(raw))
-        total += float(rew[0])
-        steps += 1
-        if steps % every == 0:
+    frames = []
+
+    def grab(t: int) -> None:  # the reset state and every ``every``-th step
+        if t % every == 0:
             frames.append(view.render()[0])
-        if term[0] or trunc[0]:
-            break
+
+    (episode,) = evaluation_episode(trainer, view, 1.0, on_step=grab)
     voxelgym.save_animation(frames, out, fps=max(1, round(100 / every)))
-    return {"body": body, "kind": kind, "budget": budget, "return": total, "steps": steps}
+    return {
+        "body": body,
+        "kind": kind,
+        "budget": budget,
+        "return": episode["return"],
+        "steps": episode["steps"],
+    }
 
 
 def draw_bodies(folder, out, top: int = 10) -> list[int]:

@@ -7,9 +7,7 @@ says so in the report instead of failing.
 
 from __future__ import annotations
 
-import functools
 import math
-import operator
 from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
@@ -96,8 +94,9 @@ def mi_vs_potential(runs, groups, colors, out) -> Section:
     rows, plt = [], _plt()
     fig, ax = plt.subplots(figsize=(6, 4.2))
     for key, rs in groups.items():
-        x = functools.reduce(operator.iadd, (an.mi_vs_potential(r)["mi"] for r in rs), [])
-        y = functools.reduce(operator.iadd, (an.mi_vs_potential(r)["potential"] for r in rs), [])
+        res = [an.mi_vs_potential(r) for r in rs]
+        x = [v for d in res for v in d["mi"]]
+        y = [v for d in res for v in d["potential"]]
         if not x:
             continue
         rho, p, n = an.spearman(x, y)
@@ -126,17 +125,13 @@ def weak_vs_true(runs, groups, colors, out) -> Section:
     fig, ax = plt.subplots(figsize=(6, 4.2))
     lo, hi = math.inf, -math.inf
     for key, rs in groups.items():
-        w = functools.reduce(operator.iadd, (an.weak_vs_true(r)["weak"] for r in rs), [])
-        t = functools.reduce(operator.iadd, (an.weak_vs_true(r)["true"] for r in rs), [])
-        if not w:
+        res = [an.weak_vs_true(r) for r in rs]
+        wa = np.array([v for d in res for v in d["weak"]], float)
+        ta = np.array([v for d in res for v in d["true"]], float)
+        if not wa.size:
             continue
-        wa, ta = np.array(w), np.array(t)
         ok = np.isfinite(wa) & np.isfinite(ta)
-        from scipy import stats
-
-        p = math.nan
-        if ok.sum() >= 2 and np.ptp(wa[ok] - ta[ok]) > 0:
-            p = float(stats.ttest_rel(wa[ok], ta[ok]).pvalue)
+        _, p, _ = an.paired_t(wa, ta)
         ax.scatter(wa, ta, color=colors[key], marker=_marker(colors, key), s=28, alpha=0.75,
                    label=f"{_label(key)}: p={_fmt(p)}")  # fmt: skip
         lo, hi = min(lo, wa[ok].min(), ta[ok].min()), max(hi, wa[ok].max(), ta[ok].max())
@@ -236,13 +231,8 @@ def mi_generations(runs, groups, colors, out) -> Section:
                         for g in gens] for p in per])  # fmt: skip
         sv = np.array([[next((d["survivor_mi"] for d in p if d["generation"] == g), np.nan)
                         for g in gens] for p in per])  # fmt: skip
-        with np.errstate(all="ignore"):
-            import warnings
-
-            with warnings.catch_warnings():
-                warnings.simplefilter("ignore", RuntimeWarning)
-                ev_m, sv_m = np.nanmean(ev, axis=0), np.nanmean(sv, axis=0)
-                sv_s = np.nanstd(sv, axis=0)
+        ev_m, sv_m = np.nanmean(ev, axis=0), np.nanmean(sv, axis=0)  # empty: NaN, shown n/a
+        sv_s = np.nanstd(sv, axis=0)
         a1.plot(gens, ev_m, "o-", color=colors[key], label=_label(key))
         a2.plot(gens, sv_m, "o-", color=colors[key], label=_label(key))
         a2.fill_between(gens, sv_m - sv_s, sv_m + sv_s, color=colors[key], alpha=0.2)
@@ -266,9 +256,8 @@ def _steps(xs, ys, grid):
 
 
 def best_curves(runs, groups, colors, out) -> Section:
-    measures = {an.best_so_far(r)["measure"] for r in runs}
-    measure = "true potential" if measures == {"true potential"} else "fitness"
-    label = "true potential" if measure == "true potential" else "fitness (no re-evaluation)"
+    use_true = all(r.reeval for r in runs)  # mixed reports compare fitness throughout
+    label = "true potential" if use_true else "fitness (no re-evaluation)"
     sec = Section(
         f"Best {label} against evaluations and PPO iterations",
         f"Best {label} among the bodies evaluated so far, mean over seeds with a ± std band, "
@@ -278,16 +267,11 @@ def best_curves(runs, groups, colors, out) -> Section:
     fig, (a1, a2) = plt.subplots(1, 2, figsize=(10, 3.8))
     rows = []
     for key, rs in groups.items():
-        bs = [an.best_so_far(r) if measure == "true potential" else
-              {**an.best_so_far(r), **_fitness_best(r)} for r in rs]  # fmt: skip
+        bs = [an.best_so_far(r, use_true) for r in rs]
         for ax, axis in ((a1, "evaluations"), (a2, "iterations")):
             grid = np.unique(np.concatenate([b[axis] for b in bs]).astype(float))
             vals = np.array([_steps(b[axis], b["best"], grid) for b in bs])
-            import warnings
-
-            with warnings.catch_warnings():
-                warnings.simplefilter("ignore", RuntimeWarning)
-                m, s = np.nanmean(vals, axis=0), np.nanstd(vals, axis=0)
+            m, s = np.nanmean(vals, axis=0), np.nanstd(vals, axis=0)
             ax.plot(grid, m, drawstyle="steps-post", color=colors[key], label=_label(key))
             ax.fill_between(grid, m - s, m + s, step="post", color=colors[key], alpha=0.2)
         rows.append([_label(key), len(rs), _pm([b["best"][-1] for b in bs])])
@@ -297,15 +281,6 @@ def best_curves(runs, groups, colors, out) -> Section:
     sec.image = _save(fig, out, "best_vs_compute.png")
     sec.body = _table(["schedule", "seeds", f"final best {label} (mean ± std)"], rows)
     return sec
-
-
-def _fitness_best(run) -> dict:
-    """best_so_far on fitness even when the run has re-evaluations (for mixed reports)."""
-    saved, run.reeval = run.reeval, {}
-    try:
-        return an.best_so_far(run)
-    finally:
-        run.reeval = saved
 
 
 def diversity(runs, groups, colors, out) -> Section:
@@ -371,7 +346,7 @@ def cow(runs, groups, colors, out) -> Section:
     fig, axes = plt.subplots(1, 3, figsize=(12, 3.6))
     rows = []
     for key, rs in groups.items():
-        pts = functools.reduce(operator.iadd, (an.cost_of_work(r) for r in rs), [])
+        pts = [row for r in rs for row in an.cost_of_work(r)]
         if not pts:
             continue
         mi = np.array([p["mi"] for p in pts], float)

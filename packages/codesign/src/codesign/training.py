@@ -65,10 +65,13 @@ def _load(data: bytes) -> dict:
     return torch.load(io.BytesIO(data), weights_only=False)
 
 
-def evaluation_episode(trainer, env, shift: float = 1.0) -> list[dict]:
+def evaluation_episode(
+    trainer, env, shift: float = 1.0, on_step: Callable[[int], None] | None = None
+) -> list[dict]:
     """One deterministic episode per controller: return, steps, and the actuation energy
     ``sum_t sum_actuators |a - 1|`` of the applied (shifted, clipped) actions, the deviation
-    of every actuator's target length from its rest length (cost of work's numerator)."""
+    of every actuator's target length from its rest length (cost of work's numerator).
+    ``on_step(t)`` runs after the reset (t = 0) and after every step t (e.g. to grab frames)."""
     raw, _ = env.reset(seed=0)
     K = trainer.K
     total, energy = np.zeros(K), np.zeros(K)
@@ -76,6 +79,8 @@ def evaluation_episode(trainer, env, shift: float = 1.0) -> list[dict]:
     running = np.ones(K, dtype=bool)
     dims = np.asarray(trainer.action_dims)
     mask = np.arange(trainer.A)[None] < dims[:, None]
+    if on_step is not None:
+        on_step(0)
     while running.any():
         act = trainer.act(raw)
         applied = np.clip(act + shift, ACTION_LOW, ACTION_HIGH)
@@ -84,6 +89,8 @@ def evaluation_episode(trainer, env, shift: float = 1.0) -> list[dict]:
         total += np.where(running, rew, 0.0)
         steps += running
         running &= ~np.logical_or(term, trunc)
+        if on_step is not None:
+            on_step(int(steps.max()))
     return [
         dict(**{"return": float(total[k])}, energy=float(energy[k]), steps=int(steps[k]))
         for k in range(K)
