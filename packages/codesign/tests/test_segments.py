@@ -51,3 +51,14 @@ def test_energy_counts_actuation_only():
     ep = r["episode"]
     assert ep["steps"] == 500
     assert 0 < ep["energy"] <= 500 * 2 * 0.6  # two actuators, |a - 1| <= 0.6 each
+
+
+def test_worker_processes_run_single_threaded_pools():
+    """Two workers on two cores must not start a numba or torch pool each (oversubscription)."""
+    from codesign.workers import ProcessExecutor
+
+    executor = ProcessExecutor(2)
+    try:
+        assert executor.thread_counts() == [{"numba": 1, "torch": 1}] * 2
+    finally:
+        executor.close()

@@ -27,10 +27,28 @@ class WorkerError(RuntimeError):
         self.details = details
 
 
-def _worker_main(conn: Connection) -> None:
-    os.environ.setdefault("NUMBA_NUM_THREADS", "1")
+# Thread pools a worker must not start: numba, OpenMP (torch, libgomp) and BLAS each default to
+# one thread per core, so N workers would run N x cores busy threads on N cores (two processes
+# stepping 50 Carrier worlds each on this 2-core VM: 18 % less throughput with two numba threads
+# per process than with one). Set in the environment, which the child has before any import.
+_ONE_THREAD = {
+    name: "1"
+    for name in ("NUMBA_NUM_THREADS", "OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS")
+}
+
+
+def _thread_counts() -> dict[str, int]:
+    import numba
     import torch
 
+    return {"numba": numba.get_num_threads(), "torch": torch.get_num_threads()}
+
+
+def _worker_main(conn: Connection) -> None:
+    import numba
+    import torch
+
+    numba.set_num_threads(1)  # in case the environment did not reach numba's import
     torch.set_num_threads(1)
     while True:
         try:
@@ -39,6 +57,9 @@ def _worker_main(conn: Connection) -> None:
             return
         if msg is None:
             return
+        if msg == "threads":  # diagnostics: the thread pools this worker runs
+            conn.send(("threads", -1, _thread_counts()))
+            continue
         index, job = msg
         try:
             result = run_segment(job, lambda n, i=index: conn.send(("progress", i, n)))
@@ -90,13 +111,22 @@ class ProcessExecutor(LocalExecutor):
         self.workers = int(workers)
         self.conns: list[Connection] = []
         self.procs = []
-        for _ in range(self.workers):
-            parent, child = ctx.Pipe()
-            p = ctx.Process(target=_worker_main, args=(child,), daemon=True)
-            p.start()
-            child.close()
-            self.conns.append(parent)
-            self.procs.append(p)
+        saved = {name: os.environ.get(name) for name in _ONE_THREAD}
+        os.environ.update(_ONE_THREAD)  # a spawned child inherits the environment at start()
+        try:
+            for _ in range(self.workers):
+                parent, child = ctx.Pipe()
+                p = ctx.Process(target=_worker_main, args=(child,), daemon=True)
+                p.start()
+                child.close()
+                self.conns.append(parent)
+                self.procs.append(p)
+        finally:
+            for name, value in saved.items():
+                if value is None:
+                    os.environ.pop(name, None)
+                else:
+                    os.environ[name] = value
 
     def run(self, jobs: Sequence[SegmentJob], progress: Progress | None = None) -> list:
         results: list = [None] * len(jobs)
@@ -124,6 +154,14 @@ class ProcessExecutor(LocalExecutor):
                 else:
                     raise WorkerError(f"a worker failed: {payload[0]}", payload[1])
         return results
+
+    def thread_counts(self) -> list[dict[str, int]]:
+        """numba and torch thread counts of each worker (all 1 by design)."""
+        counts = []
+        for conn in self.conns:
+            conn.send("threads")
+            counts.append(conn.recv()[2])
+        return counts
 
     def close(self) -> None:
         for conn in self.conns:

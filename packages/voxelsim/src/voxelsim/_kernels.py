@@ -201,24 +201,6 @@ def _narrow(cx, buf, n):
 
 
 @jit
-def _push(static, buf, n, a, b, k=-1):
-    """Append an overlapping pair to the narrow-phase buffer (the caller flushes when full).
-
-    Pairs of two cells none of whose points can move are dropped: their forces act on
-    points that never move (spec 5.4 step 5), so they cannot change any result. Takes single
-    arrays, not the tuples: passing a tuple of arrays to a call costs reference-count updates
-    for each of them, which per pair would cost more than the work.
-    """
-    if static[a] and static[b]:
-        return n
-    buf[n, 0] = a
-    buf[n, 1] = b
-    buf[n, 2] = k
-    n += 1
-    return n
-
-
-@jit
 def _lut_range(ox, o, x0, x1, y0, y1):
     """Rows (top first) and columns of static object ``o`` whose cells may touch a box."""
     gx, gy, h, w = ox[4][o], ox[5][o], ox[6][o], ox[7][o]
@@ -231,20 +213,30 @@ def _lut_range(ox, o, x0, x1, y0, y1):
     return h - 1 - yhi, h - 1 - ylo, c0, c1
 
 
+# The broad-phase loops below collect overlapping pairs into the narrow-phase buffer ``buf``.
+# They take single arrays and never call the narrow phase themselves: a call that passes the
+# narrow phase's tuple of arrays from inside these loops made them 7x slower. When ``buf`` is
+# full they return the index of the candidate they stopped at (candidates are counted in loop
+# order; a resumed call skips that many), the caller runs the narrow phase on the buffer and
+# calls again; -1 means done. Pairs of two cells none of whose points can move are dropped:
+# their forces act on points that never move (spec 5.4 step 5), so they cannot change anything.
+
+
 @jit
-def _static_pairs(cx, buf, n, ox, s_obj, d_obj, static_first):
+def _static_pairs(boxes, static, buf, n, ox, s_obj, d_obj, static_first, start):
     """Pairs of a static object and a dynamic one, in canonical (outer, inner) order.
 
     ``ox = (obj_surf, surf_cells, lut, obj_lut, obj_gx, obj_gy, obj_h, obj_w)``: the cells of
-    a static object are looked up through its grid instead of scanned.
+    a static object are looked up through its grid instead of scanned. Returns (n, resume).
     """
-    boxes, static = cx[3], cx[7]
     obj_surf, surf_cells, lut, obj_lut = ox[0], ox[1], ox[2], ox[3]
     d0, d1 = obj_surf[d_obj], obj_surf[d_obj + 1]
     if d1 == d0:
-        return n
+        return n, -1
+    cap = buf.shape[0]
     w = ox[7][s_obj]
     lut0 = obj_lut[s_obj]
+    idx = 0
     if static_first:
         x0, x1, y0, y1 = np.inf, -np.inf, np.inf, -np.inf
         for i in range(d0, d1):
@@ -260,12 +252,15 @@ def _static_pairs(cx, buf, n, ox, s_obj, d_obj, static_first):
                 if a < 0:
                     continue
                 for i in range(d0, d1):
+                    idx += 1
+                    if idx <= start:
+                        continue
                     b = surf_cells[i]
-                    if _overlap(boxes, a, b):
-                        n = _push(static, buf, n, a, b)
-                        if n == buf.shape[0]:  # full: run the narrow phase, keep collecting
-                            _narrow(cx, buf, n)
-                            n = 0
+                    if _overlap(boxes, a, b) and not (static[a] and static[b]):
+                        if n == cap:
+                            return n, idx - 1
+                        buf[n, 0], buf[n, 1], buf[n, 2] = a, b, -1
+                        n += 1
     else:
         for i in range(d0, d1):
             a = surf_cells[i]
@@ -275,12 +270,17 @@ def _static_pairs(cx, buf, n, ox, s_obj, d_obj, static_first):
             for r in range(r0, r1 + 1):
                 for cc in range(c0, c1 + 1):
                     b = lut[lut0 + r * w + cc]
-                    if b >= 0 and _overlap(boxes, a, b):
-                        n = _push(static, buf, n, a, b)
-                        if n == buf.shape[0]:  # full: run the narrow phase, keep collecting
-                            _narrow(cx, buf, n)
-                            n = 0
-    return n
+                    if b < 0:
+                        continue
+                    idx += 1
+                    if idx <= start:
+                        continue
+                    if _overlap(boxes, a, b) and not (static[a] and static[b]):
+                        if n == cap:
+                            return n, idx - 1
+                        buf[n, 0], buf[n, 1], buf[n, 2] = a, b, -1
+                        n += 1
+    return n, -1
 
 
 @jit
@@ -335,39 +335,48 @@ def _build_pairs(topo, st, w):
 
 
 @jit
-def _brute_pairs(cx, buf, n, ox, rc, oi, oj):
-    """All overlapping surface-cell pairs of two dynamic objects; returns (n, robot count)."""
-    boxes, static, obj_surf, surf_cells = cx[3], cx[7], ox[0], ox[1]
-    count = 0
+def _brute_pairs(boxes, static, buf, n, ox, rc, oi, oj, start):
+    """All overlapping surface-cell pairs of two dynamic objects; returns (n, count, resume)."""
+    obj_surf, surf_cells = ox[0], ox[1]
+    cap = buf.shape[0]
+    count, idx = 0, 0
     for ia in range(obj_surf[oi], obj_surf[oi + 1]):
         a = surf_cells[ia]
         for ib in range(obj_surf[oj], obj_surf[oj + 1]):
+            idx += 1
+            if idx <= start:
+                continue
             b = surf_cells[ib]
             if a == b or not _overlap(boxes, a, b):
                 continue
-            n = _push(static, buf, n, a, b)
-            if n == buf.shape[0]:  # full: run the narrow phase, keep collecting
-                _narrow(cx, buf, n)
-                n = 0
+            if not (static[a] and static[b]):
+                if n == cap:
+                    return n, count, idx - 1
+                buf[n, 0], buf[n, 1], buf[n, 2] = a, b, -1
+                n += 1
             if oi == oj and (abs(rc[a, 0] - rc[b, 0]) > 1 or abs(rc[a, 1] - rc[b, 1]) > 1):
                 count += 1
-    return n, count
+    return n, count, -1
 
 
 @jit
-def _listed_pairs(cx, buf, n, pairs, pair_count, lo, hi):
-    """The overlapping pairs among candidate-list entries ``lo:hi``; returns (n, count)."""
-    boxes, static = cx[3], cx[7]
+def _listed_pairs(boxes, static, buf, n, pairs, pair_count, lo, hi):
+    """The overlapping pairs among candidate-list entries ``lo:hi``; returns (n, count, resume).
+
+    Here the resume index is the list index itself.
+    """
+    cap = buf.shape[0]
     count = 0
     for k in range(lo, hi):
         a, b = pairs[k, 0], pairs[k, 1]
         if _overlap(boxes, a, b):
-            n = _push(static, buf, n, a, b, k)
-            if n == buf.shape[0]:  # full: run the narrow phase, keep collecting
-                _narrow(cx, buf, n)
-                n = 0
+            if not (static[a] and static[b]):
+                if n == cap:
+                    return n, count, k
+                buf[n, 0], buf[n, 1], buf[n, 2] = a, b, k
+                n += 1
             count += pair_count[k]
-    return n, count
+    return n, count, -1
 
 
 # ---------------------------------------------------------------- dynamics (spec 3)
@@ -586,6 +595,7 @@ def _step_world(topo, st, w, action):
     obj_static, obj_robot, obj_surf = topo.obj_static, topo.obj_robot, topo.obj_surf
     base = topo.w_pcap[w]
     boxes, pairs, pair_count, pair_seg = st.boxes, st.pairs, st.pair_count, st.pair_seg
+    static, rc = topo.cell_static, topo.cell_rc
     buf = st.narrow[w]
     for _ in range(K.SUBSTEPS):
         st.stamp[w] += 1  # new substep: no pair is known to be contact-free yet
@@ -604,19 +614,24 @@ def _step_world(topo, st, w, action):
             count = 0
             for oj in range(oi, o1):
                 si, sj = obj_static[oi], obj_static[oj]
-                c = 0
-                if si and sj:
-                    pass
-                elif sj:
-                    n = _static_pairs(cx, buf, n, ox, oj, oi, False)
-                elif si:
-                    n = _static_pairs(cx, buf, n, ox, oi, oj, True)
-                elif overflow:
-                    n, c = _brute_pairs(cx, buf, n, ox, topo.cell_rc, oi, oj)
-                else:
-                    lo, hi = base + pair_seg[w, seg], base + pair_seg[w, seg + 1]
-                    n, c = _listed_pairs(cx, buf, n, pairs, pair_count, lo, hi)
-                count += c
+                lo, hi = base + pair_seg[w, seg], base + pair_seg[w, seg + 1]
+                resume = lo if not (si or sj or overflow) else 0
+                while resume >= 0 and not (si and sj):
+                    if n == buf.shape[0]:
+                        _narrow(cx, buf, n)
+                        n = 0
+                    c = 0
+                    if sj:
+                        n, resume = _static_pairs(boxes, static, buf, n, ox, oj, oi, False, resume)
+                    elif si:
+                        n, resume = _static_pairs(boxes, static, buf, n, ox, oi, oj, True, resume)
+                    elif overflow:
+                        n, c, resume = _brute_pairs(boxes, static, buf, n, ox, rc, oi, oj, resume)
+                    else:
+                        n, c, resume = _listed_pairs(
+                            boxes, static, buf, n, pairs, pair_count, resume, hi
+                        )
+                    count += c
                 seg += 1
             if obj_robot[oi] and count > obj_surf[oi + 1] - obj_surf[oi]:
                 unstable = True

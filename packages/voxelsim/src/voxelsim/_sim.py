@@ -35,6 +35,7 @@ class Simulator:
         self._unstable = np.zeros(len(models), dtype=bool)
         self._all = np.ones(len(models), dtype=bool)
         self._pt0 = self._topo.w_pt[:-1]
+        self._used = np.arange(self.max_actuators)[None, :] < self.n_actuators[:, None]
 
     @property
     def n_worlds(self) -> int:
@@ -71,12 +72,13 @@ class Simulator:
             raise ValueError(
                 f"actions must have shape {expected} (worlds, max actuators), got {act.shape}"
             )
-        used = np.arange(self.max_actuators)[None, :] < self.n_actuators[:, None]
-        if not np.isfinite(act[used]).all():
-            w, i = np.argwhere(used & ~np.isfinite(act))[0]
-            raise ValueError(
-                f"actions must be finite, got {act[w, i]} for world {w}, actuator {i}"
-            )
+        if not np.isfinite(act).all():  # slow path: padding past a world's actuators may be NaN
+            bad = self._used & ~np.isfinite(act)
+            if bad.any():
+                w, i = np.argwhere(bad)[0]
+                raise ValueError(
+                    f"actions must be finite, got {act[w, i]} for world {w}, actuator {i}"
+                )
         mask = self._all if active is None else self._mask(active, "active")
         _kernels.step_batch(
             self._topo, self._state, np.ascontiguousarray(act), mask, self._unstable
