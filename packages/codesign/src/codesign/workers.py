@@ -31,10 +31,9 @@ class WorkerError(RuntimeError):
 # one thread per core, so N workers would run N x cores busy threads on N cores (two processes
 # stepping 50 Carrier worlds each on this 2-core VM: 18 % less throughput with two numba threads
 # per process than with one). Set in the environment, which the child has before any import.
-_ONE_THREAD = {
-    name: "1"
-    for name in ("NUMBA_NUM_THREADS", "OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS")
-}
+_ONE_THREAD = dict.fromkeys(
+    ("NUMBA_NUM_THREADS", "OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"), "1"
+)
 
 
 def _thread_counts() -> dict[str, int]:
