@@ -84,3 +84,43 @@ def test_config_is_frozen_and_checked():
         c.lr = 1.0
     with pytest.raises(ValueError, match="divisible"):
         pl.PPOConfig(minibatches=3)
+
+
+@given(
+    dims=st.lists(st.integers(1, 4), min_size=1, max_size=4),
+    steps=st.integers(1, 5),
+    seed=st.integers(0, 2**16),
+    scale=st.floats(1e-3, 1e3),
+)
+def test_batched_running_statistics_equal_each_member_alone_bit_for_bit(dims, steps, seed, scale):
+    """The population trainer's one-call merge gives every member exactly its own statistics."""
+    rng = np.random.default_rng(seed)
+    K, D, n = len(dims), max(dims), 4
+    batch = pl.RunningMeanStdBatch(K, (D,), dims=dims)
+    alone = [pl.RunningMeanStd((d,)) for d in dims]
+    returns = pl.RunningMeanStdBatch(K)
+    returns_alone = [pl.RunningMeanStd(()) for _ in dims]
+    for _ in range(steps):
+        x = rng.normal(size=(K, n, D)) * scale
+        r = rng.normal(size=(K, n)) * scale
+        batch.update(x)
+        returns.update(r)
+        for k, d in enumerate(dims):
+            alone[k].update(x[k, :, :d])
+            returns_alone[k].update(r[k])
+    for k in range(K):
+        for mine, own in ((batch[k], alone[k]), (returns[k], returns_alone[k])):
+            np.testing.assert_array_equal(mine.mean, own.mean)
+            np.testing.assert_array_equal(mine.var, own.var)
+            assert mine.count == own.count
+            assert mine.state_dict()["mean"].shape == own.state_dict()["mean"].shape
+
+
+def test_batched_running_statistics_load_a_member_and_refuse_a_wrong_shape():
+    batch = pl.RunningMeanStdBatch(2, (3,), dims=[2, 3])
+    batch[0].load_state_dict({"mean": [1.0, 2.0], "var": [3.0, 4.0], "count": 5.0})
+    assert batch[0].mean.tolist() == [1.0, 2.0]
+    assert batch[0].count == 5.0
+    assert batch[1].mean.tolist() == [0.0, 0.0, 0.0]
+    with pytest.raises(ValueError, match="shape"):
+        batch[1].load_state_dict({"mean": [1.0, 2.0], "var": [3.0, 4.0], "count": 5.0})

@@ -5,7 +5,7 @@ Takes envs through the gymnasium vector API only (no simulator dependency).
 
 from ppo_lite.config import PPOConfig
 from ppo_lite.gae import gae
-from ppo_lite.running import RunningMeanStd
+from ppo_lite.running import RunningMeanStd, RunningMeanStdBatch
 from ppo_lite.toy import PointMassVectorEnv
 from ppo_lite.trainer import PopulationTrainer, Trainer
 
@@ -16,6 +16,7 @@ __all__ = [
     "PointMassVectorEnv",
     "PopulationTrainer",
     "RunningMeanStd",
+    "RunningMeanStdBatch",
     "Trainer",
     "__version__",
     "gae",

@@ -20,7 +20,7 @@ import torch
 
 from ppo_lite.config import PPOConfig
 from ppo_lite.gae import gae
-from ppo_lite.running import RunningMeanStd
+from ppo_lite.running import RunningMeanStdBatch
 
 LOG_SQRT_2PI = 0.5 * math.log(2 * math.pi)
 CHECKPOINT_FORMAT = "ppo-lite/1"
@@ -104,8 +104,9 @@ class PopulationTrainer:
         self.adam_m = {n: torch.zeros_like(p) for n, p in self.params.items()}
         self.adam_v = {n: torch.zeros_like(p) for n, p in self.params.items()}
         self.adam_step = np.zeros(K, dtype=np.int64)
-        self.obs_rms = [RunningMeanStd((int(d),)) for d in self.obs_dims]
-        self.ret_rms = [RunningMeanStd(()) for _ in range(K)]
+        self.obs_rms = RunningMeanStdBatch(K, (self.D,), dims=self.obs_dims)
+        self.ret_rms = RunningMeanStdBatch(K)
+        self._obs_used = np.arange(self.D)[None, None, :] < self.obs_dims[:, None, None]
         self.returns = np.zeros((K, E))
         self.iteration = np.zeros(K, dtype=np.int64)  # index of each controller's next update
         self.episodes = np.zeros(K, dtype=np.int64)  # training episodes finished
@@ -167,23 +168,16 @@ class PopulationTrainer:
     def _normalize(self, raw: np.ndarray) -> torch.Tensor:
         """``(K * E, D)`` raw obs -> ``(K, E, D)`` float32 normalised with frozen statistics."""
         c = self.config
-        obs = raw.reshape(self.K, -1, self.D).astype(np.float64)
-        out = np.zeros_like(obs)
-        for k in range(self.K):
-            d = int(self.obs_dims[k])
-            x = obs[k, :, :d]
-            if c.normalize_obs:
-                rms = self.obs_rms[k]
-                x = np.clip((x - rms.mean) / np.sqrt(rms.var + 1e-8), -c.clip_obs, c.clip_obs)
-            out[k, :, :d] = x
-        return torch.as_tensor(out, dtype=torch.float32)
+        x = raw.reshape(self.K, -1, self.D).astype(np.float64)
+        if c.normalize_obs:
+            mean, var = self.obs_rms.mean[:, None, :], self.obs_rms.var[:, None, :]
+            x = np.clip((x - mean) / np.sqrt(var + 1e-8), -c.clip_obs, c.clip_obs)
+        return torch.as_tensor(np.where(self._obs_used, x, 0.0), dtype=torch.float32)
 
     def _update_obs_rms(self, raw: np.ndarray) -> None:
         if not self.config.normalize_obs:
             return
-        obs = raw.reshape(self.K, self.E, self.D)
-        for k in range(self.K):
-            self.obs_rms[k].update(obs[k, :, : int(self.obs_dims[k])])
+        self.obs_rms.update(raw.reshape(self.K, self.E, self.D))
 
     def _reset_envs(self) -> np.ndarray:
         raw, _ = self.env.reset(seed=int(self.seeds[0]))
@@ -247,9 +241,8 @@ class PopulationTrainer:
             rew = np.asarray(rew, dtype=np.float64).reshape(K, E)
             if c.normalize_reward:
                 self.returns = self.returns * c.gamma + rew
-                for k in range(K):
-                    self.ret_rms[k].update(self.returns[k])
-                scale = np.sqrt(np.array([r.var for r in self.ret_rms]) + 1e-8)[:, None]
+                self.ret_rms.update(self.returns)
+                scale = np.sqrt(self.ret_rms.var + 1e-8)[:, None]
                 rew = np.clip(rew / scale, -c.clip_reward, c.clip_reward)
                 self.returns[done] = 0.0
             self.episodes += done.sum(axis=1)
