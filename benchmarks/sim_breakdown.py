@@ -39,21 +39,22 @@ VARIANTS = {
     ],
     "  of which: terrain pairs (broad phase)": [
         (
-            "                    n = _static_pairs(cx, buf, n, ox, oj, oi, False)\n",
-            "                    pass\n",
+            "                        n, resume = _static_pairs("
+            "boxes, static, buf, n, ox, oj, oi, False, resume)\n",
+            "                        resume = -1\n",
         ),
         (
-            "                    n = _static_pairs(cx, buf, n, ox, oi, oj, True)\n",
-            "                    pass\n",
+            "                        n, resume = _static_pairs("
+            "boxes, static, buf, n, ox, oi, oj, True, resume)\n",
+            "                        resume = -1\n",
         ),
     ],
     "  of which: narrow phase": [
         ("        _narrow(cx, buf, n)\n        # 2.", "        # 2."),
         (
-            "                            _narrow(cx, buf, n)\n",
-            "                            pass\n",
+            "                        _narrow(cx, buf, n)\n                        n = 0\n",
+            "                        n = 0\n",
         ),
-        ("                _narrow(cx, buf, n)\n", "                pass\n"),
     ],
     "rest-length relaxation": [
         ("            rest[i] = d + K.RELAX * (goal[aspr[i]] - d)\n", "            pass\n"),

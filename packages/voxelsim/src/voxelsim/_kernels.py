@@ -383,18 +383,13 @@ def _listed_pairs(boxes, static, buf, n, pairs, pair_count, lo, hi):
 
 
 @jit
-def _forces(sp, pts, xs, vs, out):
-    """F(x, v) of spec 3.2 on the dynamic points, written to ``out``.
+def _spring_forces(sp, xs, out):
+    """Add the spring forces of spec 3.2 at stage state ``xs`` to ``out`` (zero on entry).
 
     ``sp = (a, b, k, rest)`` for the springs touching a dynamic point, in index order (a
-    spring's contribution goes to a, then to b); ``pts = (dyn, coll)``.
+    spring's contribution goes to a, then to b).
     """
     sa, sb, sk, rest = sp
-    dyn, coll = pts
-    for i in range(dyn.shape[0]):
-        p = dyn[i]
-        out[p, 0] = 0.0
-        out[p, 1] = 0.0
     for i in range(sa.shape[0]):
         a, b = sa[i], sb[i]
         dx, dy = xs[a, 0] - xs[b, 0], xs[a, 1] - xs[b, 1]
@@ -404,32 +399,22 @@ def _forces(sp, pts, xs, vs, out):
         out[a, 1] -= f * dy
         out[b, 0] += f * dx
         out[b, 1] += f * dy
-    for i in range(dyn.shape[0]):
-        p = dyn[i]
-        fx = out[p, 0] + (-K.DRAG) * vs[p, 0]
-        fy = out[p, 1] + (-K.DRAG) * vs[p, 1]
-        fy = fy - K.GRAVITY * K.MASS
-        fx = fx + coll[p, 0]
-        fy = fy + coll[p, 1]
-        y = xs[p, 1]
-        if y < 0.0:
-            N = -K.K_PLANE * y
-            fy += N
-            fx += -K.PLANE_FRICTION * N * math.tanh(K.PLANE_TANH * N * vs[p, 0])
-        out[p, 0] = fx
-        out[p, 1] = fy
 
 
 @jit
 def _rk4(sp, pts, fixed, live, scratch):
     """Classic RK4 over (x, v) with rest lengths and collision forces held (spec 3.2 step 3).
 
+    Each stage is one pass over the springs and one over the points: a point's force F(x, v)
+    (springs, drag, gravity, collisions, the y < 0 plane) needs only its own stage state once
+    the spring pass is done, so it is completed, used for the RK4 increments and cleared for
+    the next stage in the same loop. ``scratch[2]`` (the force) is zero between calls.
     Fixed points are integrated inside the stages like any other; only the final increment
     of their x and v is dropped (spec 3.2), which is what lets a fixed anchor move within a
     substep and pull on the free points it shares springs with.
     """
     dt = K.DT
-    dyn = pts[0]
+    dyn, coll = pts
     pos, vel = live
     xs, vs, F, ix, iv = scratch
     for i in range(dyn.shape[0]):  # stage 1 at s = (x, v)
@@ -437,12 +422,24 @@ def _rk4(sp, pts, fixed, live, scratch):
         xs[p, 0], xs[p, 1] = pos[p, 0], pos[p, 1]
         vs[p, 0], vs[p, 1] = vel[p, 0], vel[p, 1]
     for stage in range(4):
-        _forces(sp, pts, xs, vs, F)
+        _spring_forces(sp, xs, F)
         for i in range(dyn.shape[0]):
             p = dyn[i]
+            fx = F[p, 0] + (-K.DRAG) * vs[p, 0]
+            fy = F[p, 1] + (-K.DRAG) * vs[p, 1]
+            fy = fy - K.GRAVITY * K.MASS
+            fx = fx + coll[p, 0]
+            fy = fy + coll[p, 1]
+            y = xs[p, 1]
+            if y < 0.0:
+                N = -K.K_PLANE * y
+                fy += N
+                fx += -K.PLANE_FRICTION * N * math.tanh(K.PLANE_TANH * N * vs[p, 0])
+            F[p, 0] = 0.0
+            F[p, 1] = 0.0
             for k in range(2):
                 kx = dt * vs[p, k]
-                kv = dt * (F[p, k] / K.MASS)
+                kv = dt * ((fx if k == 0 else fy) / K.MASS)
                 if stage == 0:
                     ix[p, k] = kx
                     iv[p, k] = kv
@@ -488,11 +485,7 @@ def _project(sp0, dyn, fixed, pos, delta, rigid):
     spr_a, spr_b, rest0)`` for pass B over the rigid cells in load and row-major order.
     """
     sa, sb, L0 = sp0
-    for i in range(dyn.shape[0]):
-        p = dyn[i]
-        delta[p, 0] = 0.0
-        delta[p, 1] = 0.0
-    moved = False
+    moved = False  # ``delta`` is zero on the dynamic points between calls
     for i in range(sa.shape[0]):
         a, b = sa[i], sb[i]
         cx, cy, hit = _limit(pos, a, b, L0[i], K.STRETCH_HI, K.STRETCH_LO)
@@ -510,6 +503,8 @@ def _project(sp0, dyn, fixed, pos, delta, rigid):
             p = dyn[i]
             pos[p, 0] = pos[p, 0] + delta[p, 0]
             pos[p, 1] = pos[p, 1] + delta[p, 1]
+            delta[p, 0] = 0.0
+            delta[p, 1] = 0.0
     cells, sides, spr_a, spr_b, rest0 = rigid
     for i in range(cells.shape[0]):
         for side in range(4):
