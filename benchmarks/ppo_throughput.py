@@ -134,7 +134,7 @@ def main() -> None:
     import torch
 
     torch.set_num_threads(args.threads)
-    print(f"{TASK}, {args.bodies} bodies, best of nothing: mean of {args.iterations} iterations")
+    print(f"{TASK}, {args.bodies} bodies: mean of {args.iterations} iterations after a warm-up")
     print(f"{'K':>3}{'procs':>6}{'s/iter':>9}{'sim':>8}{'policy+update':>15}{'env steps/s':>13}")
     steps_per_body = 4 * 128
     for K in args.sizes:
