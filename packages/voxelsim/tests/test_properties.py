@@ -66,6 +66,40 @@ def test_batched_equals_one_by_one(seed):
         np.testing.assert_array_equal(batch.velocities(i), s.velocities(0))
 
 
+def _world_set(body):
+    """The four task worlds plus one whose terrain is loaded after the robot (the broad
+    phase's dynamic-before-static order)."""
+    worlds = [vs.worlds.TASK_WORLDS[t](body) for t in TASKS]
+    worlds.append([vs.WorldObject("robot", body, 3, 1), vs.worlds.flat_ground()])
+    return worlds
+
+
+@settings(max_examples=4)
+@given(seed=seeds, buffer=st.integers(1, 7))
+def test_buffer_size_and_pair_list_capacity_never_change_a_result(seed, buffer):
+    """The broad phase stops when the narrow-phase buffer is full and resumes where it
+    stopped, and falls back to brute force when the pair list overflows: a one-pair buffer
+    and a zero-capacity list must give bit-identical trajectories."""
+    worlds = _world_set(random_body(seed))
+    normal, small = vs.Simulator(worlds), vs.Simulator(worlds)
+    B = normal.n_worlds
+    small._state = small._state._replace(narrow=np.zeros((B, buffer, 3), dtype=np.int64))
+    brute = vs.Simulator(worlds)
+    brute._topo = brute._topo._replace(w_pcap=np.zeros(B + 1, dtype=np.int64))
+    acts = np.random.default_rng(seed).uniform(0.6, 1.6, (40, B, normal.max_actuators))
+    for a in acts:
+        verdicts = [sim.step(a) for sim in (normal, small, brute)]
+        np.testing.assert_array_equal(verdicts[0], verdicts[1])
+        np.testing.assert_array_equal(verdicts[0], verdicts[2])
+        for sim in (normal, small, brute):
+            sim.reset(verdicts[0])
+    assert brute._state.overflow.all()
+    for w in range(B):
+        for sim in (small, brute):
+            np.testing.assert_array_equal(sim.positions(w), normal.positions(w))
+            np.testing.assert_array_equal(sim.velocities(w), normal.velocities(w))
+
+
 def test_free_fall_matches_gravity_with_drag():
     body = random_body(3)
     sim = vs.Simulator([[vs.WorldObject("robot", body, 0, 200)]])
