@@ -180,3 +180,30 @@ def test_reset_restores_the_initial_state():
     np.testing.assert_array_equal(sim.positions(0), first[0])
     assert sim.steps.tolist() == [0, 10]
     assert not np.array_equal(sim.positions(1), first[1])
+
+
+@settings(max_examples=4)
+@given(seed=seeds)
+def test_self_pairs_are_linked_to_their_mirror_exactly(seed):
+    """The pair list links each self-contact pair (a, b) to (b, a) whenever both are listed
+    (the mirror skip relies on it) and to nothing else."""
+    sim = vs.Simulator(_world_set(random_body(seed)))
+    acts = np.random.default_rng(seed).uniform(0.6, 1.6, (15, sim.n_worlds, sim.max_actuators))
+    for a in acts:
+        sim.reset(sim.step(a))
+    st, topo = sim._state, sim._topo
+    checked = 0
+    for w in range(sim.n_worlds):
+        base, seg = int(topo.w_pcap[w]), st.pair_seg[w]
+        n_obj = int(topo.w_obj[w + 1] - topo.w_obj[w])
+        s = 0
+        for oi in range(n_obj):
+            for oj in range(oi, n_obj):
+                lo, hi = base + int(seg[s]), base + int(seg[s + 1])
+                s += 1
+                listed = {(int(p[0]), int(p[1])): i for i, p in enumerate(st.pairs[lo:hi], lo)}
+                for (a, b), i in listed.items():
+                    expected = listed.get((b, a), -1) if oi == oj else -1
+                    assert st.pair_mirror[i] == expected
+                    checked += expected >= 0
+    assert checked > 0

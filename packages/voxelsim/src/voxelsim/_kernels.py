@@ -284,6 +284,19 @@ def _static_pairs(boxes, static, buf, n, ox, s_obj, d_obj, static_first, start):
 
 
 @jit
+def _find_pair(pairs, lo, hi, a, b):
+    """Index of pair (a, b) in ``pairs[lo:hi]``, which is sorted by (a, b); -1 if absent."""
+    end = hi
+    while lo < hi:
+        mid = (lo + hi) // 2
+        if pairs[mid, 0] < a or (pairs[mid, 0] == a and pairs[mid, 1] < b):
+            lo = mid + 1
+        else:
+            hi = mid
+    return lo if lo < end and pairs[lo, 0] == a and pairs[lo, 1] == b else -1
+
+
+@jit
 def _build_pairs(topo, st, w):
     """Rebuild world ``w``'s candidate list of dynamic cell pairs (a Verlet list).
 
@@ -320,11 +333,11 @@ def _build_pairs(topo, st, w):
                     k += 1
             if oi == oj and k <= cap:  # self pairs: link (a, b) and (b, a)
                 for i in range(base + k0, base + k):
-                    for j in range(base + k0, i):
-                        if pairs[j, 0] == pairs[i, 1] and pairs[j, 1] == pairs[i, 0]:
+                    if pairs[i, 1] < pairs[i, 0]:  # its mirror came earlier, if listed
+                        j = _find_pair(pairs, base + k0, i, pairs[i, 1], pairs[i, 0])
+                        if j >= 0:
                             st.pair_mirror[i] = j
                             st.pair_mirror[j] = i
-                            break
     st.pair_seg[w, seg] = k
     st.overflow[w] = k > cap
     st.list_ok[w] = True
