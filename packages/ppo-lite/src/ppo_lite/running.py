@@ -5,6 +5,18 @@ from __future__ import annotations
 import numpy as np
 
 
+def _merge(mean, var, count, b_mean, b_var, b_count):
+    """Chan et al.'s merge of running (mean, var, count) with a batch's; returns the new three.
+
+    ``count`` may be an array broadcasting against ``mean`` (one count per controller).
+    """
+    delta = b_mean - mean
+    total = count + b_count
+    new_mean = mean + delta * b_count / total
+    m2 = var * count + b_var * b_count + delta**2 * count * b_count / total
+    return new_mean, m2 / total, total
+
+
 class RunningMeanStd:
     """Mean/variance over all samples seen, merged batch by batch (Chan et al.).
 
@@ -20,11 +32,9 @@ class RunningMeanStd:
         """Merge a batch ``(n, *shape)`` (population variance of the batch)."""
         batch = np.asarray(batch, dtype=np.float64)
         b_mean, b_var, b_count = batch.mean(axis=0), batch.var(axis=0), batch.shape[0]
-        delta = b_mean - self.mean
-        total = self.count + b_count
-        new_mean = self.mean + delta * b_count / total
-        m2 = self.var * self.count + b_var * b_count + delta**2 * self.count * b_count / total
-        self.mean, self.var, self.count = new_mean, m2 / total, total
+        self.mean, self.var, self.count = _merge(
+            self.mean, self.var, self.count, b_mean, b_var, b_count
+        )
 
     def state_dict(self) -> dict:
         return {"mean": self.mean.copy(), "var": self.var.copy(), "count": self.count}
@@ -59,11 +69,8 @@ class RunningMeanStdBatch:
         batch = np.asarray(batch, dtype=np.float64)
         b_mean, b_var, b_count = batch.mean(axis=1), batch.var(axis=1), batch.shape[1]
         count = self.count.reshape(-1, *([1] * (self.mean.ndim - 1)))
-        delta = b_mean - self.mean
-        total = count + b_count
-        new_mean = self.mean + delta * b_count / total
-        m2 = self.var * count + b_var * b_count + delta**2 * count * b_count / total
-        self.mean, self.var, self.count = new_mean, m2 / total, self.count + b_count
+        self.mean, self.var, total = _merge(self.mean, self.var, count, b_mean, b_var, b_count)
+        self.count = total.reshape(-1)
 
     def __len__(self) -> int:
         return self.count.shape[0]

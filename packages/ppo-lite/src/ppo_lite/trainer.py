@@ -106,7 +106,6 @@ class PopulationTrainer:
         self.adam_step = np.zeros(K, dtype=np.int64)
         self.obs_rms = RunningMeanStdBatch(K, (self.D,), dims=self.obs_dims)
         self.ret_rms = RunningMeanStdBatch(K)
-        self._obs_used = np.arange(self.D)[None, None, :] < self.obs_dims[:, None, None]
         self.returns = np.zeros((K, E))
         self.iteration = np.zeros(K, dtype=np.int64)  # index of each controller's next update
         self.episodes = np.zeros(K, dtype=np.int64)  # training episodes finished
@@ -172,7 +171,9 @@ class PopulationTrainer:
         if c.normalize_obs:
             mean, var = self.obs_rms.mean[:, None, :], self.obs_rms.var[:, None, :]
             x = np.clip((x - mean) / np.sqrt(var + 1e-8), -c.clip_obs, c.clip_obs)
-        return torch.as_tensor(np.where(self._obs_used, x, 0.0), dtype=torch.float32)
+        return torch.as_tensor(
+            np.where(self.obs_mask.numpy()[:, None], x, 0.0), dtype=torch.float32
+        )
 
     def _update_obs_rms(self, raw: np.ndarray) -> None:
         if not self.config.normalize_obs:
