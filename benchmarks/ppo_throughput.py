@@ -17,10 +17,11 @@ from __future__ import annotations
 
 import argparse
 import multiprocessing as mp
-import os
 import time
 
 import numpy as np
+
+from codesign.workers import one_thread_environment
 
 BODY = np.array(
     [[3, 3, 0, 0, 1], [0, 3, 0, 1, 2], [4, 1, 0, 3, 2], [0, 4, 4, 3, 4], [0, 3, 4, 2, 1]]
@@ -101,25 +102,16 @@ def time_workers(bodies, iterations: int, workers: int) -> tuple[float, float]:
     ctx = mp.get_context("spawn")
     barrier, queue = ctx.Barrier(workers), ctx.Queue()
     shards = np.array_split(np.arange(len(bodies)), workers)
-    one = dict.fromkeys(("NUMBA_NUM_THREADS", "OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS"), "1")
-    saved = {k: os.environ.get(k) for k in one}
-    os.environ.update(one)
-    try:
-        procs = [
-            ctx.Process(target=_shard, args=([bodies[i] for i in s], iterations, barrier, queue))
-            for s in shards
-        ]
+    procs = [
+        ctx.Process(target=_shard, args=([bodies[i] for i in s], iterations, barrier, queue))
+        for s in shards
+    ]
+    with one_thread_environment():  # the pools codesign's workers run with
         for p in procs:
             p.start()
-        results = [queue.get() for _ in procs]
-        for p in procs:
-            p.join()
-    finally:
-        for k, v in saved.items():
-            if v is None:
-                os.environ.pop(k, None)
-            else:
-                os.environ[k] = v
+    results = [queue.get() for _ in procs]
+    for p in procs:
+        p.join()
     return max(r[0] for r in results), max(r[1] for r in results)
 
 

@@ -12,6 +12,7 @@ import multiprocessing as mp
 import os
 import traceback
 from collections.abc import Callable, Sequence
+from contextlib import contextmanager
 from multiprocessing.connection import Connection, wait
 
 from codesign.training import SegmentJob, run_segment
@@ -34,6 +35,21 @@ class WorkerError(RuntimeError):
 _ONE_THREAD = dict.fromkeys(
     ("NUMBA_NUM_THREADS", "OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"), "1"
 )
+
+
+@contextmanager
+def one_thread_environment():
+    """Processes spawned inside start with one-thread pools (the environment is restored)."""
+    saved = {name: os.environ.get(name) for name in _ONE_THREAD}
+    os.environ.update(_ONE_THREAD)  # a spawned child inherits the environment at start()
+    try:
+        yield
+    finally:
+        for name, value in saved.items():
+            if value is None:
+                os.environ.pop(name, None)
+            else:
+                os.environ[name] = value
 
 
 def _thread_counts() -> dict[str, int]:
@@ -110,9 +126,7 @@ class ProcessExecutor(LocalExecutor):
         self.workers = int(workers)
         self.conns: list[Connection] = []
         self.procs = []
-        saved = {name: os.environ.get(name) for name in _ONE_THREAD}
-        os.environ.update(_ONE_THREAD)  # a spawned child inherits the environment at start()
-        try:
+        with one_thread_environment():
             for _ in range(self.workers):
                 parent, child = ctx.Pipe()
                 p = ctx.Process(target=_worker_main, args=(child,), daemon=True)
@@ -120,12 +134,6 @@ class ProcessExecutor(LocalExecutor):
                 child.close()
                 self.conns.append(parent)
                 self.procs.append(p)
-        finally:
-            for name, value in saved.items():
-                if value is None:
-                    os.environ.pop(name, None)
-                else:
-                    os.environ[name] = value
 
     def run(self, jobs: Sequence[SegmentJob], progress: Progress | None = None) -> list:
         results: list = [None] * len(jobs)
