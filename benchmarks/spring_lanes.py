@@ -1,7 +1,8 @@
 """The spring-force loop, scalar vs lanes of worlds (design-notes: "Lanes of worlds").
 
 Times one RK4 force pass over the active springs of a task world three ways, in nanoseconds
-per spring and world: the engine's scalar loop (one world), and the same arithmetic over L
+per spring and world: the engine's scalar loop (``_spring_forces``, one world; one Python
+call per pass, which weighs on small worlds), and the same arithmetic over L
 worlds of identical topology with the world index innermost (x and y in separate (P, L)
 arrays, lanes unrolled), compiled with LLVM's SLP vectoriser off (numba's default) and on
 (``NUMBA_SLP_VECTORIZE=1``, each in its own process). Checks that every variant's forces equal
@@ -22,6 +23,7 @@ import math, sys, timeit
 import numba
 import numpy as np
 import voxelsim as vs
+from voxelsim._kernels import _spring_forces
 
 BODY = np.array(
     [[3, 3, 0, 0, 1], [0, 3, 0, 1, 2], [4, 1, 0, 3, 2], [0, 4, 4, 3, 4], [0, 3, 4, 2, 1]]
@@ -31,19 +33,6 @@ sim = vs.Simulator([vs.worlds.TASK_WORLDS[task](BODY)])
 topo, st = sim._topo, sim._state
 sa, sb, sk = topo.aspr_a.copy(), topo.aspr_b.copy(), topo.aspr_k.copy()
 n, P = sa.shape[0], st.pos.shape[0]
-
-
-@numba.njit(error_model="numpy")
-def scalar(sa, sb, sk, rest, xs, out):
-    for i in range(sa.shape[0]):
-        a, b = sa[i], sb[i]
-        dx, dy = xs[a, 0] - xs[b, 0], xs[a, 1] - xs[b, 1]
-        d = math.sqrt(dx * dx + dy * dy)
-        f = (d - rest[i]) * sk[i] / d
-        out[a, 0] -= f * dx
-        out[a, 1] -= f * dy
-        out[b, 0] += f * dx
-        out[b, 1] += f * dy
 
 
 def lanes_source(L):
@@ -76,11 +65,13 @@ FX, FY = np.zeros((P, L)), np.zeros((P, L))
 lanes(sa, sb, sk, rest, X, Y, FX, FY)
 for w in range(L):
     out = np.zeros((P, 2))
-    scalar(sa, sb, sk, np.ascontiguousarray(rest[:, w]), np.ascontiguousarray(pos[w]), out)
+    sp = (sa, sb, sk, np.ascontiguousarray(rest[:, w]))
+    _spring_forces(sp, np.ascontiguousarray(pos[w]), out)
     assert np.array_equal(out[:, 0], FX[:, w]) and np.array_equal(out[:, 1], FY[:, w]), w
 xs, out, r0 = np.ascontiguousarray(pos[0]), np.zeros((P, 2)), np.ascontiguousarray(rest[:, 0])
 reps = 5000
-t_scalar = min(timeit.repeat(lambda: scalar(sa, sb, sk, r0, xs, out), number=reps, repeat=5))
+sp0 = (sa, sb, sk, r0)
+t_scalar = min(timeit.repeat(lambda: _spring_forces(sp0, xs, out), number=reps, repeat=5))
 t_lanes = min(timeit.repeat(lambda: lanes(sa, sb, sk, rest, X, Y, FX, FY), number=reps, repeat=5))
 packed = "vsqrtpd" in lanes.inspect_asm(lanes.signatures[0])
 print(f"{t_scalar / reps / n * 1e9:.2f} {t_lanes / reps / n / L * 1e9:.2f} {packed}")
