@@ -111,16 +111,15 @@ def _narrow(cx, buf, n):
     The broad phase only collects the overlapping pairs, in canonical order; this one loop
     applies the contact response to all of them (the body of resolve is written inline: a
     call per pair with the arrays it needs costs more than the test itself).
-    ``cx = (pos, u, coll, boxes, corners, surface, ends, static, mirror, free, stamps, w)``.
+    ``cx = (pos, u, coll, boxes, corners, surface, ends, mirror, free, stamps, w)``; the
+    collectors never pass a pair of two cells that cannot move.
     """
-    pos, u, coll, boxes, corners, surface, ends, static, mirror, free, stamps, w = cx
+    pos, u, coll, boxes, corners, surface, ends, mirror, free, stamps, w = cx
     stamp = stamps[w]
     contact, skip = False, False
     for j in range(2 * n):
         li = buf[j // 2, 2]  # candidate-list index of the pair, -1 if not listed
         a, b = buf[j // 2, 0], buf[j // 2, 1]
-        if static[a] and static[b]:
-            continue
         if j % 2 == 0:
             # A self-contact pair (b, a) repeats the tests of (a, b) with the same positions
             # (spec 5.2's doubled self-contacts): if (a, b) made no contact in this substep,
@@ -373,7 +372,7 @@ def _brute_pairs(boxes, static, buf, n, ox, rc, oi, oj, start):
 
 
 @jit
-def _listed_pairs(boxes, static, buf, n, pairs, pair_count, lo, hi):
+def _listed_pairs(boxes, buf, n, pairs, pair_count, lo, hi):
     """The overlapping pairs among candidate-list entries ``lo:hi``; returns (n, count, resume).
 
     Here the resume index is the list index itself.
@@ -382,12 +381,11 @@ def _listed_pairs(boxes, static, buf, n, pairs, pair_count, lo, hi):
     count = 0
     for k in range(lo, hi):
         a, b = pairs[k, 0], pairs[k, 1]
-        if _overlap(boxes, a, b):
-            if not (static[a] and static[b]):
-                if n == cap:
-                    return n, count, k
-                buf[n, 0], buf[n, 1], buf[n, 2] = a, b, k
-                n += 1
+        if _overlap(boxes, a, b):  # the list holds no pair of two cells that cannot move
+            if n == cap:
+                return n, count, k
+            buf[n, 0], buf[n, 1], buf[n, 2] = a, b, k
+            n += 1
             count += pair_count[k]
     return n, count, -1
 
@@ -581,7 +579,6 @@ def _step_world(topo, st, w, action):
         corners,
         topo.cell_surface,
         topo.cell_ends,
-        topo.cell_static,
         st.pair_mirror,
         st.pair_free,
         st.stamp,
@@ -636,9 +633,7 @@ def _step_world(topo, st, w, action):
                     elif overflow:
                         n, c, resume = _brute_pairs(boxes, static, buf, n, ox, rc, oi, oj, resume)
                     else:
-                        n, c, resume = _listed_pairs(
-                            boxes, static, buf, n, pairs, pair_count, resume, hi
-                        )
+                        n, c, resume = _listed_pairs(boxes, buf, n, pairs, pair_count, resume, hi)
                     count += c
                 seg += 1
             if obj_robot[oi] and count > obj_surf[oi + 1] - obj_surf[oi]:
