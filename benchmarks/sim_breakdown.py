@@ -1,142 +1,117 @@
-"""Where a substep's time goes in voxelsim (issue 3): time with one part switched off.
+"""Where an env step's time goes in voxelsim (issue 3), from the CPU's cycle counter.
 
-This VM has no hardware counters and callgrind makes numba recompile, so the breakdown comes
-from variant builds: the package source is copied to a temporary folder, one part of the
-substep is removed from ``_kernels.py`` by a textual edit, and each variant steps the same
-world in its own process (best of ``--repeats``). A part's cost is the time the full build
-takes minus the time without it. The variants' physics is wrong on purpose; only their time
-is used, and a variant's physics can change how much work the others do (a body without
-projection moves differently), which the last line reports as interactions.
+Each task world runs in its own process with ``VOXELSIM_PROFILE=1``, which compiles the kernels
+with a time-stamp-counter read between the phases of a substep (``voxelsim._pack.PHASES``) and
+adds the cycles to ``State.prof``. The physics is the normal build's: the same bodies do the
+same work, and the counter reads (a few tens of cycles each, ~13 per substep) are the only
+extra. Times are converted with the counter's frequency, measured against ``perf_counter``;
+"outside the kernel" is the wall time not spent in any phase (the Python call, argument
+unboxing and the thread-pool launch).
 
-Run: python benchmarks/sim_breakdown.py [--task Carrier-v0] [--steps 400]
+Run: python benchmarks/sim_breakdown.py [--tasks Carrier-v0 BridgeWalker-v0] [--worlds 1]
 """
 
 from __future__ import annotations
 
 import argparse
-import shutil
+import json
+import os
 import subprocess
 import sys
-import tempfile
-from pathlib import Path
 
-import voxelsim
-
-SRC = Path(voxelsim.__file__).parent
-
-# part -> (text in _kernels.py, replacement)
-VARIANTS = {
-    "contacts (boxes, broad and narrow phase)": [
-        (
-            "        for i in range(dsurf.shape[0]):\n            _cell_box(",
-            "        for i in range(0):\n            _cell_box(",
-        ),
-        (
-            "        for oi in range(o0, o1):\n            count = 0",
-            "        for oi in range(o0, o0):\n            count = 0",
-        ),
-        ("        _narrow(cx, buf, n)\n        # 2.", "        # 2."),
-    ],
-    "  of which: terrain pairs (broad phase)": [
-        (
-            "                        n, resume = _static_pairs("
-            "boxes, static, buf, n, ox, oj, oi, False, resume)\n",
-            "                        resume = -1\n",
-        ),
-        (
-            "                        n, resume = _static_pairs("
-            "boxes, static, buf, n, ox, oi, oj, True, resume)\n",
-            "                        resume = -1\n",
-        ),
-    ],
-    "  of which: narrow phase": [
-        ("        _narrow(cx, buf, n)\n        # 2.", "        # 2."),
-        (
-            "                        _narrow(cx, buf, n)\n                        n = 0\n",
-            "                        n = 0\n",
-        ),
-    ],
-    "rest-length relaxation": [
-        ("            rest[i] = d + K.RELAX * (goal[aspr[i]] - d)\n", "            pass\n"),
-    ],
-    "RK4 (4 force evaluations)": [
-        ("        _rk4(sp, pts, fixed, (pos, vel), scratch)\n", ""),
-    ],
-    "edge-length projection": [
-        ("        _project(sp0, dyn, fixed, pos, st.delta, rigid)\n", ""),
-    ],
-}
-
-TIMER = """
-import sys, time
+PROBE = r"""
+import json, sys, time
+import numba
 import numpy as np
-sys.path.insert(0, {root!r})
 import voxelsim as vs
-assert vs.__file__.startswith({root!r}), vs.__file__
-body = np.array(
+from voxelsim._jit import PROFILE, cycle_counter
+from voxelsim._pack import PHASES
+
+assert PROFILE, "VOXELSIM_PROFILE=1 must be set before voxelsim is imported"
+BODY = np.array(
     [[3, 3, 0, 0, 1], [0, 3, 0, 1, 2], [4, 1, 0, 3, 2], [0, 4, 4, 3, 4], [0, 3, 4, 2, 1]]
 )
-sim = vs.Simulator([vs.worlds.TASK_WORLDS[{task!r}](body)])
+task, B, steps, repeats = sys.argv[1], int(sys.argv[2]), int(sys.argv[3]), int(sys.argv[4])
+counter = numba.njit(lambda: cycle_counter())
+counter()
+c0, t0 = counter(), time.perf_counter()
+time.sleep(0.3)
+hz = (counter() - c0) / (time.perf_counter() - t0)
+
+sim = vs.Simulator([vs.worlds.TASK_WORLDS[task](BODY)] * B)
 rng = np.random.default_rng(12345)
-acts = rng.uniform(0.6, 1.6, ({steps} + 20, 1, sim.max_actuators))
+acts = rng.uniform(0.6, 1.6, (steps + 20, B, sim.max_actuators))
 for a in acts[:20]:
     sim.step(a)
-best = 1e9
-for _ in range({repeats}):
+best = None
+for _ in range(repeats):
     sim.reset()
-    t0 = time.perf_counter()
+    sim._state.prof[:] = 0
+    t = time.perf_counter()
     for a in acts[20:]:
-        if sim.step(a).any() or sim.steps.max() >= 500:
-            sim.reset()
-    best = min(best, time.perf_counter() - t0)
-print(best / {steps} / 30 * 1e6)
+        unstable = sim.step(a)
+        done = unstable | (sim.steps >= 500)
+        if done.any():
+            sim.reset(done)
+    wall = time.perf_counter() - t
+    if best is None or wall < best[0]:
+        best = (wall, sim._state.prof.sum(axis=0).astype(float))
+wall, cycles = best
+print(json.dumps({"hz": hz, "wall": wall, "cycles": cycles.tolist(), "phases": PHASES}))
 """
 
 
-def build(dest: Path, edits) -> Path:
-    pkg = dest / "voxelsim"
-    shutil.copytree(SRC, pkg, ignore=shutil.ignore_patterns("__pycache__"))
-    k = pkg / "_kernels.py"
-    text = k.read_text()
-    for old, new in edits:
-        if old not in text:
-            raise SystemExit(f"variant edit no longer matches _kernels.py: {old[:60]!r}")
-        text = text.replace(old, new)
-    k.write_text(text)
-    return dest
-
-
-def time_variant(root: Path, task: str, steps: int, repeats: int) -> float:
-    code = TIMER.format(root=str(root), task=task, steps=steps, repeats=repeats)
-    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
-    return float(out.stdout.strip().splitlines()[-1])
+def profile(task: str, worlds: int, steps: int, repeats: int) -> dict:
+    env = dict(os.environ, VOXELSIM_PROFILE="1", NUMBA_NUM_THREADS="1")
+    cmd = [sys.executable, "-c", PROBE, task, str(worlds), str(steps), str(repeats)]
+    out = subprocess.run(cmd, capture_output=True, text=True, env=env)
+    if out.returncode:
+        raise SystemExit(f"profiling {task} failed:\n{out.stderr[-3000:]}")
+    return json.loads(out.stdout.strip().splitlines()[-1])
 
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__)
-    parser.add_argument("--task", default="Carrier-v0")
+    parser.add_argument(
+        "--tasks", nargs="+", default=["Walker-v0", "Carrier-v0", "Pusher-v0", "BridgeWalker-v0"]
+    )
+    parser.add_argument("--worlds", type=int, default=1, help="worlds stepped together")
     parser.add_argument("--steps", type=int, default=400)
-    parser.add_argument("--repeats", type=int, default=5)
+    parser.add_argument("--repeats", type=int, default=3, help="best of this many runs")
     args = parser.parse_args()
-    with tempfile.TemporaryDirectory() as tmp:
-        full = time_variant(build(Path(tmp) / "full", []), args.task, args.steps, args.repeats)
-        rate = 1e6 / (30 * full)
-        print(f"{args.task}, one world: {full:.2f} us per substep ({rate:,.0f} env steps/s)")
-        print(f"{'part':<44}{'us/substep':>11}{'share':>8}")
-        rest = full
-        for i, (name, edits) in enumerate(VARIANTS.items()):
-            root = build(Path(tmp) / f"v{i}", edits)
-            t = time_variant(root, args.task, args.steps, args.repeats)
-            cost = full - t
-            if not name.startswith(" "):  # sub-parts are already in their part
-                rest -= cost
-            print(f"{name:<44}{cost:>11.2f}{cost / full:>8.0%}")
-        every = [e for n, v in VARIANTS.items() if not n.startswith(" ") for e in v]
-        alone = time_variant(build(Path(tmp) / "none", every), args.task, args.steps, args.repeats)
-        name = "bookkeeping (all parts off: actions, velocities)"
-        print(f"{name:<44}{alone:>11.2f}{alone / full:>8.0%}")
-        name = "interactions (full - parts - bookkeeping)"
-        print(f"{name:<44}{rest - alone:>11.2f}{(rest - alone) / full:>8.0%}")
+    results = {t: profile(t, args.worlds, args.steps, args.repeats) for t in args.tasks}
+    phases = next(iter(results.values()))["phases"]
+    substeps = args.steps * 30 * args.worlds
+    print(
+        f"us per substep and world ({args.worlds} world(s), one thread, best of {args.repeats} "
+        f"runs of {args.steps} env steps; share of the wall time in brackets)"
+    )
+    print(f"{'phase':<32}" + "".join(f"{t:>20}" for t in args.tasks))
+
+    def row(name: str, values: list[tuple[float, float]]) -> None:
+        print(f"{name:<32}" + "".join(f"{us:>12.3f} ({share:>4.0%})" for us, share in values))
+
+    for i, name in enumerate(phases):
+        row(
+            name,
+            [
+                (r["cycles"][i] / r["hz"] / substeps * 1e6, r["cycles"][i] / r["hz"] / r["wall"])
+                for r in results.values()
+            ],
+        )
+    outside = [r["wall"] - sum(r["cycles"]) / r["hz"] for r in results.values()]
+    row(
+        "outside the kernel",
+        [
+            (o / substeps * 1e6, o / r["wall"])
+            for o, r in zip(outside, results.values(), strict=True)
+        ],
+    )
+    row("total", [(r["wall"] / substeps * 1e6, 1.0) for r in results.values()])
+    print(
+        f"{'env steps/s (profiling build)':<32}"
+        + "".join(f"{args.steps * args.worlds / r['wall']:>20,.0f}" for r in results.values())
+    )
 
 
 if __name__ == "__main__":

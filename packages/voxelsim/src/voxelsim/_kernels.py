@@ -18,10 +18,25 @@ import numba
 import numpy as np
 
 from voxelsim import constants as K
-from voxelsim._jit import jit, jit_parallel
+from voxelsim._jit import PROFILE, cycle_counter, jit, jit_parallel
 
 PAIR_MARGIN = 0.04  # Verlet-list margin (simulator units) of the dynamic broad phase
 _SIDES_AT = np.array([[0, 3], [0, 1], [2, 3], [2, 1]], dtype=np.int64)  # TL, TR, BL, BR
+# State.prof columns (voxelsim._pack.PHASES)
+_CLEAR, _BOXES, _LIST, _BROAD, _NARROW, _RELAX, _RK4, _PROJECT, _VEL, _STEP = range(10)
+
+
+@jit
+def _lap(prof, w, phase, t):
+    """Profiling builds: add the cycles since ``t`` to ``prof[w, phase]``, return the counter.
+
+    In normal builds ``PROFILE`` is a false constant and this is the identity on ``t``.
+    """
+    if PROFILE:
+        now = cycle_counter()
+        prof[w, phase] += now - t
+        return now
+    return t
 
 
 # ---------------------------------------------------------------- geometry helpers
@@ -548,6 +563,8 @@ def _set_action(topo, st, w, action):
 @jit
 def _step_world(topo, st, w, action):
     """One env step of world ``w``; True if unstable (no snapshot, counter not advanced)."""
+    prof = st.prof
+    t = _lap(prof, w, _STEP, cycle_counter() if PROFILE else np.uint64(0))
     _set_action(topo, st, w, action)
     s0, s1 = topo.w_aspr[w], topo.w_aspr[w + 1]
     d0, d1 = topo.w_dyn[w], topo.w_dyn[w + 1]
@@ -602,16 +619,20 @@ def _step_world(topo, st, w, action):
     boxes, pairs, pair_count, pair_seg = st.boxes, st.pairs, st.pair_count, st.pair_seg
     static, rc = topo.cell_static, topo.cell_rc
     buf = st.narrow[w]
+    t = _lap(prof, w, _STEP, t)
     for _ in range(K.SUBSTEPS):
         st.stamp[w] += 1  # new substep: no pair is known to be contact-free yet
         # 1. collision forces from the current state (spec 5) and the instability verdict
         for i in range(p0, p1):
             coll[i, 0] = 0.0
             coll[i, 1] = 0.0
+        t = _lap(prof, w, _CLEAR, t)
         for i in range(dsurf.shape[0]):
             _cell_box(pos, corners, boxes, dsurf[i])
+        t = _lap(prof, w, _BOXES, t)
         if not st.list_ok[w]:
             _build_pairs(topo, st, w)
+        t = _lap(prof, w, _LIST, t)
         overflow = st.overflow[w]
         unstable = False
         seg, n = 0, 0
@@ -623,7 +644,9 @@ def _step_world(topo, st, w, action):
                 resume = lo if not (si or sj or overflow) else 0
                 while resume >= 0 and not (si and sj):
                     if n == buf.shape[0]:
+                        t = _lap(prof, w, _BROAD, t)
                         _narrow(cx, buf, n)
+                        t = _lap(prof, w, _NARROW, t)
                         n = 0
                     c = 0
                     if sj:
@@ -638,16 +661,21 @@ def _step_world(topo, st, w, action):
                 seg += 1
             if obj_robot[oi] and count > obj_surf[oi + 1] - obj_surf[oi]:
                 unstable = True
+        t = _lap(prof, w, _BROAD, t)
         _narrow(cx, buf, n)
+        t = _lap(prof, w, _NARROW, t)
         # 2. rest-length relaxation of every spring that can matter
         for i in range(sa.shape[0]):
             a, b = sa[i], sb[i]
             dx, dy = pos[a, 0] - pos[b, 0], pos[a, 1] - pos[b, 1]
             d = math.sqrt(dx * dx + dy * dy)
             rest[i] = d + K.RELAX * (goal[aspr[i]] - d)
+        t = _lap(prof, w, _RELAX, t)
         # 3-4. RK4, then the edge-length projection
         _rk4(sp, pts, fixed, (pos, vel), scratch)
+        t = _lap(prof, w, _RK4, t)
         _project(sp0, dyn, fixed, pos, st.delta, rigid)
+        t = _lap(prof, w, _PROJECT, t)
         # 5. true velocities; track motion for the pair list
         moved = 0.0
         for i in range(dyn.shape[0]):
@@ -658,6 +686,7 @@ def _step_world(topo, st, w, action):
                 moved = max(moved, abs(pos[p, k] - ref_pos[p, k]))
         if not moved <= 0.5 * PAIR_MARGIN:  # also true for NaN
             st.list_ok[w] = False
+        t = _lap(prof, w, _VEL, t)
         # 6. instability ends the step at once (spec 3.1)
         if unstable:
             return True
@@ -668,6 +697,7 @@ def _step_world(topo, st, w, action):
             st.prev_vel[p, k] = st.snap_vel[p, k]
             st.snap_pos[p, k] = pos[p, k]
             st.snap_vel[p, k] = vel[p, k]
+    _lap(prof, w, _STEP, t)
     return False
 
 

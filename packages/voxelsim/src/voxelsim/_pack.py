@@ -18,6 +18,19 @@ from voxelsim import constants as K
 from voxelsim._build import WorldModel
 
 NARROW_BUFFER = 512  # pairs collected before the narrow phase runs (it flushes when full)
+# Phases of an env step timed by profiling builds (voxelsim._jit.PROFILE), in State.prof order.
+PHASES = (
+    "clear forces",
+    "cell boxes",
+    "pair list rebuild",
+    "broad phase",
+    "narrow phase",
+    "rest-length relaxation",
+    "RK4",
+    "edge-length projection",
+    "true velocities",
+    "per-step (actions, snapshots)",
+)
 
 
 class Topology(NamedTuple):
@@ -98,6 +111,7 @@ class State(NamedTuple):
     pair_mirror: np.ndarray  # (cap,) list index of a self-contact pair's mirror (b, a), or -1
     pair_free: np.ndarray  # (cap,) stamp of the substep in which the pair made no contact
     stamp: np.ndarray  # (B,) substep counter for pair_free
+    prof: np.ndarray  # (B, len(PHASES)) CPU cycles per phase (profiling builds only)
 
 
 def _offsets(counts: Sequence[int]) -> np.ndarray:
@@ -290,4 +304,5 @@ def new_state(models: Sequence[WorldModel], topo: Topology) -> State:
         pair_mirror=np.full(int(topo.w_pcap[-1]), -1, dtype=np.int64),
         pair_free=np.full(int(topo.w_pcap[-1]), -1, dtype=np.int64),
         stamp=np.zeros(len(models), dtype=np.int64),
+        prof=np.zeros((len(models), len(PHASES)), dtype=np.uint64),
     )
