@@ -103,6 +103,25 @@ def _inside(px, py, tlx, tly, trx, try_, blx, bly, brx, bry, x0, x1, y0, y1):
 
 
 @jit
+def _stays_outside(px, py, tlx, tly, brx, bry, x0, x1, y0, y1, D):
+    """``_inside`` stays False while no point moves more than ``D`` in either coordinate.
+
+    Sufficient conditions: the point is more than ``2 D`` outside the cell's box (the box
+    edges and the point each move at most ``D``), and ``c = cross(BR - p, TL - p)`` stays
+    away from 0 (the quirk of ``_inside``): moving the three points by at most ``D`` changes
+    ``BR - p`` and ``TL - p`` by at most ``2 D`` per coordinate, hence ``c`` by at most
+    ``2 D (|u|_1 + |v|_1) + 8 D^2``. The slack covers the rounding of ``c`` (~1e-17 here).
+    """
+    m = 2.0 * D
+    if x0 - m <= px <= x1 + m and y0 - m <= py <= y1 + m:
+        return False
+    ux, uy, vx, vy = brx - px, bry - py, tlx - px, tly - py
+    c = ux * vy - uy * vx
+    bound = m * (abs(ux) + abs(uy) + abs(vx) + abs(vy)) + 2.0 * m * m
+    return abs(c) > bound + 1e-12
+
+
+@jit
 def _intersects(pos, p1, p2, q1, q2):
     """Segment test of spec 5.4 step 2 (|det| < 1e-4 counts as parallel)."""
     d1x, d1y = pos[p2, 0] - pos[p1, 0], pos[p2, 1] - pos[p1, 1]
@@ -120,18 +139,23 @@ def _intersects(pos, p1, p2, q1, q2):
 
 
 @jit
-def _narrow(cx, buf, n):
+def _narrow(cx, buf, n, epoch, D):
     """resolve(A, B) then resolve(B, A) (spec 5.1, 5.2, 5.4) for the ``n`` pairs in ``buf``.
 
     The broad phase only collects the overlapping pairs, in canonical order; this one loop
     applies the contact response to all of them (the body of resolve is written inline: a
     call per pair with the arrays it needs costs more than the test itself).
-    ``cx = (pos, u, coll, boxes, corners, surface, ends, mirror, free, stamps, w)``; the
-    collectors never pass a pair of two cells that cannot move.
+    ``cx = (pos, u, coll, boxes, corners, surface, ends, mirror, free, stamps, w, cert)``;
+    the collectors never pass a pair of two cells that cannot move.
+
+    A listed pair none of whose corner tests can pass while no point moves more than ``D``
+    from where it is now (``_stays_outside``) gets a certificate for the current ``epoch``,
+    with its mirror: the listed-pair collector leaves it out until the epoch ends, which
+    changes no number.
     """
-    pos, u, coll, boxes, corners, surface, ends, mirror, free, stamps, w = cx
+    pos, u, coll, boxes, corners, surface, ends, mirror, free, stamps, w, cert = cx
     stamp = stamps[w]
-    contact, skip = False, False
+    contact, skip, sure = False, False, False
     for j in range(2 * n):
         li = buf[j // 2, 2]  # candidate-list index of the pair, -1 if not listed
         a, b = buf[j // 2, 0], buf[j // 2, 1]
@@ -141,6 +165,7 @@ def _narrow(cx, buf, n):
             # (b, a) makes none either, and skipping it changes no number.
             contact = False
             skip = li >= 0 and 0 <= mirror[li] < li and free[mirror[li]] == stamp
+            sure = li >= 0
         if skip:
             continue
         main, ref = (a, b) if j % 2 == 0 else (b, a)
@@ -154,7 +179,9 @@ def _narrow(cx, buf, n):
                 continue
             px, py = pos[p, 0], pos[p, 1]
             if not _inside(px, py, tlx, tly, trx, try_, blx, bly, brx, bry, x0, x1, y0, y1):
+                sure = sure and _stays_outside(px, py, tlx, tly, brx, bry, x0, x1, y0, y1, D)
                 continue
+            sure = False
             best = -1
             best_dist = 0.0
             for side in range(4):
@@ -212,6 +239,10 @@ def _narrow(cx, buf, n):
             contact = True
         if j % 2 == 1 and li >= 0 and not contact:
             free[li] = stamp
+            if sure:
+                cert[li] = epoch
+                if mirror[li] >= 0:
+                    cert[mirror[li]] = epoch
 
 
 @jit
@@ -359,6 +390,18 @@ def _build_pairs(topo, st, w):
         p = topo.dyn_pts[i]
         st.ref_pos[p, 0] = st.pos[p, 0]
         st.ref_pos[p, 1] = st.pos[p, 1]
+    _new_epoch(topo, st, w)
+
+
+@jit
+def _new_epoch(topo, st, w):
+    """Start a certificate epoch of world ``w`` at the current positions (spec-neutral)."""
+    st.cert_epoch[w] += 1
+    st.cert_moved[w] = 0.0
+    for i in range(topo.w_dyn[w], topo.w_dyn[w + 1]):
+        p = topo.dyn_pts[i]
+        st.cert_pos[p, 0] = st.pos[p, 0]
+        st.cert_pos[p, 1] = st.pos[p, 1]
 
 
 @jit
@@ -387,16 +430,23 @@ def _brute_pairs(boxes, static, buf, n, ox, rc, oi, oj, start):
 
 
 @jit
-def _listed_pairs(boxes, buf, n, pairs, pair_count, lo, hi):
+def _listed_pairs(boxes, buf, n, pairs, pair_count, cert, epoch, lo, hi):
     """The overlapping pairs among candidate-list entries ``lo:hi``; returns (n, count, resume).
 
-    Here the resume index is the list index itself.
+    Here the resume index is the list index itself. Pairs certified contact-free in this
+    epoch only count for the instability check.
     """
     cap = buf.shape[0]
     count = 0
     for k in range(lo, hi):
+        sure = cert[k] == epoch
+        if sure and pair_count[k] == 0:
+            continue
         a, b = pairs[k, 0], pairs[k, 1]
         if _overlap(boxes, a, b):  # the list holds no pair of two cells that cannot move
+            if sure:
+                count += pair_count[k]
+                continue
             if n == cap:
                 return n, count, k
             buf[n, 0], buf[n, 1], buf[n, 2] = a, b, k
@@ -600,6 +650,7 @@ def _step_world(topo, st, w, action):
         st.pair_free,
         st.stamp,
         w,
+        st.cert,
     )
     ox = (
         topo.obj_surf,
@@ -618,6 +669,7 @@ def _step_world(topo, st, w, action):
     base = topo.w_pcap[w]
     boxes, pairs, pair_count, pair_seg = st.boxes, st.pairs, st.pair_count, st.pair_seg
     static, rc = topo.cell_static, topo.cell_rc
+    cert, cert_pos = st.cert, st.cert_pos
     buf = st.narrow[w]
     t = _lap(prof, w, _STEP, t)
     for _ in range(K.SUBSTEPS):
@@ -633,6 +685,8 @@ def _step_world(topo, st, w, action):
         if not st.list_ok[w]:
             _build_pairs(topo, st, w)
         t = _lap(prof, w, _LIST, t)
+        # certificates made now must hold until no point has moved more than the margin
+        epoch, D = st.cert_epoch[w], st.cert_margin[w] + st.cert_moved[w]
         overflow = st.overflow[w]
         unstable = False
         seg, n = 0, 0
@@ -645,7 +699,7 @@ def _step_world(topo, st, w, action):
                 while resume >= 0 and not (si and sj):
                     if n == buf.shape[0]:
                         t = _lap(prof, w, _BROAD, t)
-                        _narrow(cx, buf, n)
+                        _narrow(cx, buf, n, epoch, D)
                         t = _lap(prof, w, _NARROW, t)
                         n = 0
                     c = 0
@@ -656,13 +710,15 @@ def _step_world(topo, st, w, action):
                     elif overflow:
                         n, c, resume = _brute_pairs(boxes, static, buf, n, ox, rc, oi, oj, resume)
                     else:
-                        n, c, resume = _listed_pairs(boxes, buf, n, pairs, pair_count, resume, hi)
+                        n, c, resume = _listed_pairs(
+                            boxes, buf, n, pairs, pair_count, cert, epoch, resume, hi
+                        )
                     count += c
                 seg += 1
             if obj_robot[oi] and count > obj_surf[oi + 1] - obj_surf[oi]:
                 unstable = True
         t = _lap(prof, w, _BROAD, t)
-        _narrow(cx, buf, n)
+        _narrow(cx, buf, n, epoch, D)
         t = _lap(prof, w, _NARROW, t)
         # 2. rest-length relaxation of every spring that can matter
         for i in range(sa.shape[0]):
@@ -676,16 +732,21 @@ def _step_world(topo, st, w, action):
         t = _lap(prof, w, _RK4, t)
         _project(sp0, dyn, fixed, pos, st.delta, rigid)
         t = _lap(prof, w, _PROJECT, t)
-        # 5. true velocities; track motion for the pair list
-        moved = 0.0
+        # 5. true velocities; track motion for the pair list and the certificates
+        moved, moved_c = 0.0, 0.0
         for i in range(dyn.shape[0]):
             p = dyn[i]
             for k in range(2):
                 u[p, k] = (pos[p, k] - pos_last[p, k]) / K.DT
                 pos_last[p, k] = pos[p, k]
                 moved = max(moved, abs(pos[p, k] - ref_pos[p, k]))
+                moved_c = max(moved_c, abs(pos[p, k] - cert_pos[p, k]))
         if not moved <= 0.5 * PAIR_MARGIN:  # also true for NaN
             st.list_ok[w] = False
+        if moved_c <= st.cert_margin[w]:
+            st.cert_moved[w] = moved_c
+        else:  # also for NaN
+            _new_epoch(topo, st, w)
         t = _lap(prof, w, _VEL, t)
         # 6. instability ends the step at once (spec 3.1)
         if unstable:

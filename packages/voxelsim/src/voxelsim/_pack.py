@@ -18,6 +18,7 @@ from voxelsim import constants as K
 from voxelsim._build import WorldModel
 
 NARROW_BUFFER = 512  # pairs collected before the narrow phase runs (it flushes when full)
+CERT_MARGIN = 0.005  # motion (simulator units) a contact-free certificate covers (_kernels)
 # Phases of an env step timed by profiling builds (voxelsim._jit.PROFILE), in State.prof order.
 PHASES = (
     "clear forces",
@@ -111,6 +112,11 @@ class State(NamedTuple):
     pair_mirror: np.ndarray  # (cap,) list index of a self-contact pair's mirror (b, a), or -1
     pair_free: np.ndarray  # (cap,) stamp of the substep in which the pair made no contact
     stamp: np.ndarray  # (B,) substep counter for pair_free
+    cert: np.ndarray  # (cap,) epoch in which the listed pair was proven contact-free, or -1
+    cert_epoch: np.ndarray  # (B,) current certificate epoch
+    cert_pos: np.ndarray  # (P, 2) positions at the start of the epoch
+    cert_moved: np.ndarray  # (B,) largest coordinate change of a point since cert_pos
+    cert_margin: np.ndarray  # (B,) the epoch ends when a point has moved more than this
     prof: np.ndarray  # (B, len(PHASES)) CPU cycles per phase (profiling builds only)
 
 
@@ -304,5 +310,10 @@ def new_state(models: Sequence[WorldModel], topo: Topology) -> State:
         pair_mirror=np.full(int(topo.w_pcap[-1]), -1, dtype=np.int64),
         pair_free=np.full(int(topo.w_pcap[-1]), -1, dtype=np.int64),
         stamp=np.zeros(len(models), dtype=np.int64),
+        cert=np.full(int(topo.w_pcap[-1]), -1, dtype=np.int64),
+        cert_epoch=np.zeros(len(models), dtype=np.int64),
+        cert_pos=pos.copy(),
+        cert_moved=np.zeros(len(models)),
+        cert_margin=np.full(len(models), CERT_MARGIN),
         prof=np.zeros((len(models), len(PHASES)), dtype=np.uint64),
     )

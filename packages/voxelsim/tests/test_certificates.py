@@ -1,0 +1,86 @@
+"""Contact-free certificates of listed pairs (voxelsim._kernels._stays_outside).
+
+A certificate lets the narrow phase skip a pair while no point has moved more than a margin;
+it must never skip a corner test that could pass. The trajectories with certificates are
+compared with brute force (no pair list, hence no certificates) in test_properties.py; here
+the geometric bound itself is checked against perturbed cells.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from hypothesis import given, settings
+from hypothesis import strategies as st
+from strategies import random_body, seeds
+
+import voxelsim as vs
+from voxelsim._kernels import _inside, _stays_outside
+
+coord = st.floats(-0.3, 0.3, allow_nan=False)
+
+
+def _box(quad):
+    return quad[:, 0].min(), quad[:, 0].max(), quad[:, 1].min(), quad[:, 1].max()
+
+
+VERTICES = np.array(np.meshgrid(*[[-1.0, 1.0]] * 6)).reshape(6, -1).T  # moves of p, TL, BR
+
+
+@settings(max_examples=300)
+@given(
+    corners=st.lists(st.tuples(coord, coord), min_size=4, max_size=4),
+    point=st.tuples(coord, coord),
+    D=st.floats(1e-4, 0.02),
+    seed=st.integers(0, 2**32 - 1),
+)
+def test_a_certified_corner_stays_outside_under_every_allowed_motion(corners, point, D, seed):
+    """c = cross(BR - p, TL - p) is multilinear in the six coordinates of p, TL and BR, so it
+    keeps its sign over the whole box of moves iff it does at the box's 64 vertices; there
+    the perturbed point must also fail _inside (with TR and BL moved at random)."""
+    quad = np.array(corners) + np.array([[0, 0.1], [0.1, 0.1], [0, 0], [0.1, 0]])  # TL TR BL BR
+    p = np.array(point)
+    x0, x1, y0, y1 = _box(quad)
+    (tlx, tly), (brx, bry) = quad[0], quad[3]
+    if not _stays_outside(p[0], p[1], tlx, tly, brx, bry, x0, x1, y0, y1, D):
+        return
+    rng = np.random.default_rng(seed)
+    signs = set()
+    for v in VERTICES * D:
+        q = quad + np.vstack([v[2:4], rng.uniform(-D, D, (2, 2)), v[4:6]])
+        pp = p + v[:2]
+        u, w = q[3] - pp, q[0] - pp
+        signs.add(np.sign(u[0] * w[1] - u[1] * w[0]))
+        assert not _inside(pp[0], pp[1], *q[0], *q[1], *q[2], *q[3], *_box(q))
+    assert len(signs) == 1
+    assert 0.0 not in signs
+
+
+def test_collinear_corner_is_never_certified():
+    """c == 0 passes _inside's first test outside the box (EvoGym's quirk): no certificate."""
+    quad = np.array([[0.1, 0.1], [0.2, 0.1], [0.1, 0.0], [0.2, 0.0]])  # TL TR BL BR
+    p = (0.0, 0.2)  # on the line through TL and BR, up-left of the cell
+    x0, x1, y0, y1 = _box(quad)
+    assert _inside(*p, *quad[0], *quad[1], *quad[2], *quad[3], x0, x1, y0, y1)
+    assert not _stays_outside(*p, *quad[0], *quad[3], x0, x1, y0, y1, 1e-6)
+
+
+@settings(max_examples=4)
+@given(seed=seeds, margin=st.sampled_from([0.0, 0.002, 0.02]))
+def test_certificate_margin_never_changes_a_result(seed, margin):
+    """Any margin is exact (0 makes nearly every epoch one substep long): trajectories equal
+    the default margin's bit for bit, and certificates are in use."""
+    worlds = [vs.worlds.TASK_WORLDS[t](random_body(seed)) for t in sorted(vs.worlds.TASK_WORLDS)]
+    normal, other = vs.Simulator(worlds), vs.Simulator(worlds)
+    other._state.cert_margin[:] = margin
+    acts = np.random.default_rng(seed).uniform(0.6, 1.6, (40, len(worlds), normal.max_actuators))
+    used = 0
+    for a in acts:
+        verdicts = [sim.step(a) for sim in (normal, other)]
+        np.testing.assert_array_equal(verdicts[0], verdicts[1])
+        for sim in (normal, other):
+            sim.reset(verdicts[0])
+        used += int((normal._state.cert > 0).sum())  # certified in some epoch
+    assert used > 0
+    for w in range(len(worlds)):
+        np.testing.assert_array_equal(other.positions(w), normal.positions(w))
+        np.testing.assert_array_equal(other.velocities(w), normal.velocities(w))
