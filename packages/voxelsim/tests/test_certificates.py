@@ -1,4 +1,5 @@
-"""Contact-free certificates of listed pairs (voxelsim._kernels._stays_outside).
+"""Tests that let the kernels skip work: contact-free certificates of listed pairs
+(voxelsim._kernels._stays_outside) and the projection's sure-inside lengths.
 
 A certificate lets the narrow phase skip a pair while no point has moved more than a margin;
 it must never skip a corner test that could pass. The trajectories with certificates are
@@ -15,6 +16,7 @@ from strategies import random_body, seeds
 
 import voxelsim as vs
 from voxelsim._kernels import _inside, _stays_outside
+from voxelsim._pack import _sure_inside
 
 coord = st.floats(-0.3, 0.3, allow_nan=False)
 
@@ -84,3 +86,23 @@ def test_certificate_margin_never_changes_a_result(seed, margin):
     for w in range(len(worlds)):
         np.testing.assert_array_equal(other.positions(w), normal.positions(w))
         np.testing.assert_array_equal(other.velocities(w), normal.velocities(w))
+
+
+@settings(max_examples=300)
+@given(
+    L0=st.floats(0.01, 1.0),
+    bounds=st.sampled_from([(0.75, 1.25), (0.97, 1.03)]),
+    t=st.floats(0.0, 1.0),
+)
+def test_sure_inside_lengths_pass_the_projection_test(L0, bounds, t):
+    """The projection skips its square root and division for squared lengths in
+    ``_sure_inside``'s range: those must pass the spec's test ``lo <= d / L0 <= hi``."""
+    lo, hi = bounds
+    q_lo, q_hi = _sure_inside(np.array([L0]), lo, hi)[0]
+    assert q_lo < q_hi
+    for q in (q_lo, q_hi, q_lo + t * (q_hi - q_lo)):
+        r = np.sqrt(q) / L0
+        assert lo <= r <= hi
+    # and the range is tight: just outside the bounds by 1e-8 it is left to the full test
+    assert (lo * L0 * (1 - 1e-8)) ** 2 < q_lo
+    assert (hi * L0 * (1 + 1e-8)) ** 2 > q_hi

@@ -23,7 +23,7 @@ from voxelsim._jit import PROFILE, cycle_counter, jit, jit_parallel
 PAIR_MARGIN = 0.04  # Verlet-list margin (simulator units) of the dynamic broad phase
 _SIDES_AT = np.array([[0, 3], [0, 1], [2, 3], [2, 1]], dtype=np.int64)  # TL, TR, BL, BR
 # State.prof columns (voxelsim._pack.PHASES)
-_CLEAR, _BOXES, _LIST, _BROAD, _NARROW, _RELAX, _RK4, _PROJECT, _VEL, _STEP = range(10)
+_CLEAR, _BOXES, _LIST, _BROAD, _NARROW, _RK4, _PROJECT, _VEL, _STEP = range(9)
 
 
 @jit
@@ -478,7 +478,30 @@ def _spring_forces(sp, xs, out):
 
 
 @jit
-def _rk4(sp, pts, fixed, live, scratch):
+def _relax_spring_forces(sp, relax, pos, out):
+    """The rest-length relaxation (spec 3.2 step 2) fused with RK4's first spring pass.
+
+    Stage 1 evaluates the springs at the current positions, which is where the relaxation
+    has just measured them, so one square root serves both; per spring the operations and
+    their order are those of the two separate loops. ``relax = (aspr, goal)``.
+    """
+    sa, sb, sk, rest = sp
+    aspr, goal = relax
+    for i in range(sa.shape[0]):
+        a, b = sa[i], sb[i]
+        dx, dy = pos[a, 0] - pos[b, 0], pos[a, 1] - pos[b, 1]
+        d = math.sqrt(dx * dx + dy * dy)
+        r = d + K.RELAX * (goal[aspr[i]] - d)
+        rest[i] = r
+        f = (d - r) * sk[i] / d
+        out[a, 0] -= f * dx
+        out[a, 1] -= f * dy
+        out[b, 0] += f * dx
+        out[b, 1] += f * dy
+
+
+@jit
+def _rk4(sp, relax, pts, fixed, live, scratch):
     """Classic RK4 over (x, v) with rest lengths and collision forces held (spec 3.2 step 3).
 
     Each stage is one pass over the springs and one over the points: a point's force F(x, v)
@@ -498,7 +521,10 @@ def _rk4(sp, pts, fixed, live, scratch):
         xs[p, 0], xs[p, 1] = pos[p, 0], pos[p, 1]
         vs[p, 0], vs[p, 1] = vel[p, 0], vel[p, 1]
     for stage in range(4):
-        _spring_forces(sp, xs, F)
+        if stage == 0:  # xs = pos on every spring's points (all dynamic)
+            _relax_spring_forces(sp, relax, pos, F)
+        else:
+            _spring_forces(sp, xs, F)
         for i in range(dyn.shape[0]):
             p = dyn[i]
             fx = F[p, 0] + (-K.DRAG) * vs[p, 0]
@@ -540,10 +566,17 @@ def _rk4(sp, pts, fixed, live, scratch):
 
 
 @jit
-def _limit(pos, a, b, L0, hi, lo):
-    """Correction vector of a length projection (spec 3.4), or (0, 0, False)."""
+def _limit(pos, a, b, L0, hi, lo, q):
+    """Correction vector of a length projection (spec 3.4), or (0, 0, False).
+
+    ``q = (q_lo, q_hi)``: a squared length in this range passes the test for sure
+    (``_pack._sure_inside``), which spares the square root and the division.
+    """
     dx, dy = pos[a, 0] - pos[b, 0], pos[a, 1] - pos[b, 1]
-    d = math.sqrt(dx * dx + dy * dy)
+    dd = dx * dx + dy * dy
+    if q[0] <= dd <= q[1]:
+        return 0.0, 0.0, False
+    d = math.sqrt(dd)
     if d / L0 > hi:
         f = (d - hi * L0) / (2 * d)
     elif d / L0 < lo:
@@ -557,14 +590,14 @@ def _limit(pos, a, b, L0, hi, lo):
 def _project(sp0, dyn, fixed, pos, delta, rigid):
     """Edge-length projection: pass A (simultaneous, all springs), pass B (rigid sides).
 
-    ``sp0 = (a, b, L0)`` of the springs touching a dynamic point; ``rigid = (cells, sides,
-    spr_a, spr_b, rest0)`` for pass B over the rigid cells in load and row-major order.
+    ``sp0 = (a, b, L0, q)`` of the springs touching a dynamic point; ``rigid = (cells, sides,
+    spr_a, spr_b, rest0, q)`` for pass B over the rigid cells in load and row-major order.
     """
-    sa, sb, L0 = sp0
+    sa, sb, L0, qa = sp0
     moved = False  # ``delta`` is zero on the dynamic points between calls
     for i in range(sa.shape[0]):
         a, b = sa[i], sb[i]
-        cx, cy, hit = _limit(pos, a, b, L0[i], K.STRETCH_HI, K.STRETCH_LO)
+        cx, cy, hit = _limit(pos, a, b, L0[i], K.STRETCH_HI, K.STRETCH_LO, qa[i])
         if not hit:
             continue
         moved = True
@@ -581,12 +614,12 @@ def _project(sp0, dyn, fixed, pos, delta, rigid):
             pos[p, 1] = pos[p, 1] + delta[p, 1]
             delta[p, 0] = 0.0
             delta[p, 1] = 0.0
-    cells, sides, spr_a, spr_b, rest0 = rigid
+    cells, sides, spr_a, spr_b, rest0, qb = rigid
     for i in range(cells.shape[0]):
         for side in range(4):
             s = sides[cells[i], side]
             a, b = spr_a[s], spr_b[s]
-            cx, cy, hit = _limit(pos, a, b, rest0[s], K.RIGID_HI, K.RIGID_LO)
+            cx, cy, hit = _limit(pos, a, b, rest0[s], K.RIGID_HI, K.RIGID_LO, qb[s])
             if hit:
                 pos[a, 0] -= K.RIGID_CORR * cx
                 pos[a, 1] -= K.RIGID_CORR * cy
@@ -629,7 +662,7 @@ def _step_world(topo, st, w, action):
     dyn = topo.dyn_pts[d0:d1]
     pos, vel, pos_last, u, coll, ref_pos = st.pos, st.vel, st.pos_last, st.u, st.coll, st.ref_pos
     fixed, corners = topo.fixed, topo.cell_corners
-    sp, sp0, pts = (sa, sb, sk, rest), (sa, sb, sL0), (dyn, coll)
+    sp, sp0, pts = (sa, sb, sk, rest), (sa, sb, sL0, topo.aspr_q[s0:s1]), (dyn, coll)
     scratch = (st.xs, st.vs, st.force, st.inc_x, st.inc_v)
     rigid = (
         topo.rig_cells[topo.w_rig[w] : topo.w_rig[w + 1]],
@@ -637,6 +670,7 @@ def _step_world(topo, st, w, action):
         topo.spr_a,
         topo.spr_b,
         topo.rest0,
+        topo.spr_rq,
     )
     cx = (
         pos,
@@ -720,15 +754,8 @@ def _step_world(topo, st, w, action):
         t = _lap(prof, w, _BROAD, t)
         _narrow(cx, buf, n, epoch, D)
         t = _lap(prof, w, _NARROW, t)
-        # 2. rest-length relaxation of every spring that can matter
-        for i in range(sa.shape[0]):
-            a, b = sa[i], sb[i]
-            dx, dy = pos[a, 0] - pos[b, 0], pos[a, 1] - pos[b, 1]
-            d = math.sqrt(dx * dx + dy * dy)
-            rest[i] = d + K.RELAX * (goal[aspr[i]] - d)
-        t = _lap(prof, w, _RELAX, t)
-        # 3-4. RK4, then the edge-length projection
-        _rk4(sp, pts, fixed, (pos, vel), scratch)
+        # 2-4. rest-length relaxation with RK4, then the edge-length projection
+        _rk4(sp, (aspr, goal), pts, fixed, (pos, vel), scratch)
         t = _lap(prof, w, _RK4, t)
         _project(sp0, dyn, fixed, pos, st.delta, rigid)
         t = _lap(prof, w, _PROJECT, t)

@@ -26,8 +26,7 @@ PHASES = (
     "pair list rebuild",
     "broad phase",
     "narrow phase",
-    "rest-length relaxation",
-    "RK4",
+    "relaxation and RK4",
     "edge-length projection",
     "true velocities",
     "per-step (actions, snapshots)",
@@ -77,6 +76,8 @@ class Topology(NamedTuple):
     aspr_b: np.ndarray
     aspr_k: np.ndarray
     aspr_L0: np.ndarray
+    aspr_q: np.ndarray  # (len(aspr), 2) squared lengths surely inside projection pass A's bounds
+    spr_rq: np.ndarray  # (S, 2) the same for pass B's rigid bounds
 
 
 class State(NamedTuple):
@@ -256,6 +257,22 @@ def pack(models: Sequence[WorldModel]) -> Topology:
         aspr_b=np.ascontiguousarray(cat(spr_b, np.int64)[cat(aspr, np.int64)]),
         aspr_k=np.ascontiguousarray(cat(stiff, np.float64)[cat(aspr, np.int64)]),
         aspr_L0=np.ascontiguousarray(cat(rest0, np.float64)[cat(aspr, np.int64)]),
+        aspr_q=_sure_inside(
+            cat(rest0, np.float64)[cat(aspr, np.int64)], K.STRETCH_LO, K.STRETCH_HI
+        ),
+        spr_rq=_sure_inside(cat(rest0, np.float64), K.RIGID_LO, K.RIGID_HI),
+    )
+
+
+def _sure_inside(L0: np.ndarray, lo: float, hi: float) -> np.ndarray:
+    """Squared lengths q with ``lo <= fl(sqrt(q)) / L0 <= hi`` for sure, as ``[q_lo, q_hi]``.
+
+    A relative margin of 1e-9 dwarfs the rounding of the square root, the division and these
+    products (~1e-16 each), so a spring whose squared length is in range needs neither the
+    square root nor the division of the projection test (spec 3.4) to know it passes.
+    """
+    return np.ascontiguousarray(
+        np.stack([(lo * L0) ** 2 * (1 + 1e-9), (hi * L0) ** 2 * (1 - 1e-9)], axis=1)
     )
 
 
