@@ -20,6 +20,7 @@ def test_action_shape_and_finiteness_are_checked(sim):
     bad[1, 0] = np.nan
     with pytest.raises(ValueError, match="finite, got nan for world 1, actuator 0"):
         sim.step(bad)
+    assert sim.steps.tolist() == [0, 0]  # checked before any world is stepped
     pad = np.ones((2, n))
     pad[1, sim.n_actuators[1] :] = np.nan  # padding beyond a world's actuators is ignored
     assert sim.step(pad).shape == (2,)

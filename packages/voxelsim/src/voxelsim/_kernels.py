@@ -791,12 +791,21 @@ def _step_world(topo, st, w, action):
 
 @jit_parallel
 def step_batch(topo, st, actions, active, unstable):
-    """Step every world ``w`` with ``active[w]`` once; ``unstable[w]`` gets the verdict."""
+    """Step every world ``w`` with ``active[w]`` once; ``unstable[w]`` gets the verdict.
+
+    Returns -1, or ``w * actions.shape[1] + i`` for the first non-finite action of an
+    existing actuator (``i`` < world ``w``'s actuator count), in which case nothing is stepped.
+    """
+    for w in range(actions.shape[0]):
+        for i in range(topo.w_act[w + 1] - topo.w_act[w]):
+            if not math.isfinite(actions[w, i]):
+                return w * actions.shape[1] + i
     for w in numba.prange(actions.shape[0]):
         if active[w]:
             unstable[w] = _step_world(topo, st, w, actions[w])
         else:
             unstable[w] = False
+    return -1
 
 
 @jit

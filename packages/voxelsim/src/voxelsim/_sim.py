@@ -2,8 +2,9 @@
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 
+import numba
 import numpy as np
 from numpy.typing import ArrayLike
 
@@ -35,7 +36,10 @@ class Simulator:
         self._unstable = np.zeros(len(models), dtype=bool)
         self._all = np.ones(len(models), dtype=bool)
         self._pt0 = self._topo.w_pt[:-1]
-        self._used = np.arange(self.max_actuators)[None, :] < self.n_actuators[:, None]
+        # the step kernel only ever sees these buffers, so its entry point is resolved once
+        self._act = np.zeros((len(models), self.max_actuators))
+        self._active = np.ones(len(models), dtype=bool)
+        self._step_kernel: Callable | None = None
 
     @property
     def n_worlds(self) -> int:
@@ -72,17 +76,20 @@ class Simulator:
             raise ValueError(
                 f"actions must have shape {expected} (worlds, max actuators), got {act.shape}"
             )
-        if not np.isfinite(act).all():  # slow path: padding past a world's actuators may be NaN
-            bad = self._used & ~np.isfinite(act)
-            if bad.any():
-                w, i = np.argwhere(bad)[0]
-                raise ValueError(
-                    f"actions must be finite, got {act[w, i]} for world {w}, actuator {i}"
-                )
-        mask = self._all if active is None else self._mask(active, "active")
-        _kernels.step_batch(
-            self._topo, self._state, np.ascontiguousarray(act), mask, self._unstable
-        )
+        self._act[...] = act
+        mask = self._all
+        if active is not None:
+            self._active[...] = self._mask(active, "active")
+            mask = self._active
+        args = (self._topo, self._state, self._act, mask, self._unstable)
+        if self._step_kernel is None:
+            self._step_kernel = _entry_point(_kernels.step_batch, args)
+        bad = self._step_kernel(*args)  # checks actions (padding may be NaN) before stepping
+        if bad >= 0:
+            w, i = divmod(bad, self.max_actuators)
+            raise ValueError(
+                f"actions must be finite, got {act[w, i]} for world {w}, actuator {i}"
+            )
         return self._unstable.copy()
 
     def reset(self, mask: ArrayLike | None = None) -> None:
@@ -172,3 +179,15 @@ def orientation(points: np.ndarray, initial: np.ndarray) -> float:
     if (ph[:, 0] * qh[:, 1] - ph[:, 1] * qh[:, 0]).sum() > 0:
         theta = 2 * 3.1415926 - theta
     return theta
+
+
+def _entry_point(dispatcher, args: tuple) -> Callable:
+    """``dispatcher``'s compiled code for the types of ``args`` (compiled or loaded from cache).
+
+    Calling it directly skips numba's per-call type dispatch, which costs ~7 us for the ~70
+    arrays of a batch (a third of a small world's per-step overhead); the caller must pass
+    arguments of exactly these types.
+    """
+    sig = tuple(numba.typeof(a) for a in args)
+    dispatcher.compile(sig)
+    return dispatcher.get_overload(sig)
