@@ -6,8 +6,11 @@ the worlds of a batch in a ``prange`` loop. Python never enters the per-substep 
 
 Performance rules followed here: arrays are taken out of the batch tuples once per env step
 (reading a field of a large tuple inside a loop costs reference-count traffic on every
-iteration), and the helpers of the per-substep path are inlined at the numba IR level
-(``jit_inline``) and take explicit arrays or small tuples of them.
+iteration), and the helpers of the per-substep path take explicit arrays or small tuples of
+them (LLVM inlines the small ones; numba-level inlining made compiles take minutes). Indices
+read from index arrays are cast to ``np.uint64`` before they index: numba wraps negative
+signed indices, which costs four integer operations per access and spills registers in the
+point and spring loops.
 """
 
 from __future__ import annotations
@@ -44,10 +47,12 @@ def _lap(prof, w, phase, t):
 
 @jit
 def _cell_box(pos, corners, boxes, c):
-    x0 = x1 = pos[corners[c, 0], 0]
-    y0 = y1 = pos[corners[c, 0], 1]
+    c, q = np.uint64(c), np.uint64(corners[c, 0])
+    x0 = x1 = pos[q, 0]
+    y0 = y1 = pos[q, 1]
     for k in range(1, 4):
-        px, py = pos[corners[c, k], 0], pos[corners[c, k], 1]
+        q = np.uint64(corners[c, k])
+        px, py = pos[q, 0], pos[q, 1]
         x0 = min(x0, px)
         x1 = max(x1, px)
         y0 = min(y0, py)
@@ -57,6 +62,7 @@ def _cell_box(pos, corners, boxes, c):
 
 @jit
 def _overlap(boxes, a, b):
+    a, b = np.uint64(a), np.uint64(b)
     return not (
         boxes[a, 1] < boxes[b, 0]
         or boxes[b, 1] < boxes[a, 0]
@@ -68,6 +74,7 @@ def _overlap(boxes, a, b):
 @jit
 def _near(boxes, a, b, m):
     """Boxes of cells ``a`` and ``b`` are within ``m`` of each other in both axes."""
+    a, b = np.uint64(a), np.uint64(b)
     return not (
         boxes[a, 1] + m < boxes[b, 0]
         or boxes[b, 1] + m < boxes[a, 0]
@@ -124,6 +131,7 @@ def _stays_outside(px, py, tlx, tly, brx, bry, x0, x1, y0, y1, D):
 @jit
 def _intersects(pos, p1, p2, q1, q2):
     """Segment test of spec 5.4 step 2 (|det| < 1e-4 counts as parallel)."""
+    p1, p2, q1, q2 = np.uint64(p1), np.uint64(p2), np.uint64(q1), np.uint64(q2)
     d1x, d1y = pos[p2, 0] - pos[p1, 0], pos[p2, 1] - pos[p1, 1]
     d2x, d2y = pos[q2, 0] - pos[q1, 0], pos[q2, 1] - pos[q1, 1]
     det = d2x * d1y - d1x * d2y
@@ -158,7 +166,7 @@ def _narrow(cx, buf, n, epoch, D):
     contact, skip, sure = False, False, False
     for j in range(2 * n):
         li = buf[j // 2, 2]  # candidate-list index of the pair, -1 if not listed
-        a, b = buf[j // 2, 0], buf[j // 2, 1]
+        a, b = np.uint64(buf[j // 2, 0]), np.uint64(buf[j // 2, 1])
         if j % 2 == 0:
             # A self-contact pair (b, a) repeats the tests of (a, b) with the same positions
             # (spec 5.2's doubled self-contacts): if (a, b) made no contact in this substep,
@@ -169,12 +177,13 @@ def _narrow(cx, buf, n, epoch, D):
         if skip:
             continue
         main, ref = (a, b) if j % 2 == 0 else (b, a)
-        r0, r1, r2, r3 = corners[ref, 0], corners[ref, 1], corners[ref, 2], corners[ref, 3]
+        r0, r1 = np.uint64(corners[ref, 0]), np.uint64(corners[ref, 1])
+        r2, r3 = np.uint64(corners[ref, 2]), np.uint64(corners[ref, 3])
         tlx, tly, trx, try_ = pos[r0, 0], pos[r0, 1], pos[r1, 0], pos[r1, 1]
         blx, bly, brx, bry = pos[r2, 0], pos[r2, 1], pos[r3, 0], pos[r3, 1]
         x0, x1, y0, y1 = boxes[ref, 0], boxes[ref, 1], boxes[ref, 2], boxes[ref, 3]
         for corner in range(4):
-            p = corners[main, corner]
+            p = np.uint64(corners[main, corner])
             if p == r0 or p == r1 or p == r2 or p == r3:  # noqa: SIM109 (scalar compares in numba)
                 continue
             px, py = pos[p, 0], pos[p, 1]
@@ -187,7 +196,7 @@ def _narrow(cx, buf, n, epoch, D):
             for side in range(4):
                 if not surface[ref, side]:
                     continue
-                qa, qb = ends[ref, side, 0], ends[ref, side, 1]
+                qa, qb = np.uint64(ends[ref, side, 0]), np.uint64(ends[ref, side, 1])
                 hit = False
                 for k in range(2):
                     ms = _SIDES_AT[corner, k]
@@ -205,7 +214,7 @@ def _narrow(cx, buf, n, epoch, D):
                     best_dist = dist
             if best < 0:
                 continue
-            qa, qb = ends[ref, best, 0], ends[ref, best, 1]
+            qa, qb = np.uint64(ends[ref, best, 0]), np.uint64(ends[ref, best, 1])
             ex, ey = pos[qb, 0] - pos[qa, 0], pos[qb, 1] - pos[qa, 1]
             nx, ny = -ey, ex
             nn = math.sqrt(nx * nx + ny * ny)
@@ -467,7 +476,7 @@ def _spring_forces(sp, xs, out):
     """
     sa, sb, sk, rest = sp
     for i in range(sa.shape[0]):
-        a, b = sa[i], sb[i]
+        a, b = np.uint64(sa[i]), np.uint64(sb[i])  # unsigned: no negative-index wraparound
         dx, dy = xs[a, 0] - xs[b, 0], xs[a, 1] - xs[b, 1]
         d = math.sqrt(dx * dx + dy * dy)
         f = (d - rest[i]) * sk[i] / d
@@ -488,10 +497,10 @@ def _relax_spring_forces(sp, relax, pos, out):
     sa, sb, sk, rest = sp
     aspr, goal = relax
     for i in range(sa.shape[0]):
-        a, b = sa[i], sb[i]
+        a, b = np.uint64(sa[i]), np.uint64(sb[i])  # unsigned: no negative-index wraparound
         dx, dy = pos[a, 0] - pos[b, 0], pos[a, 1] - pos[b, 1]
         d = math.sqrt(dx * dx + dy * dy)
-        r = d + K.RELAX * (goal[aspr[i]] - d)
+        r = d + K.RELAX * (goal[np.uint64(aspr[i])] - d)
         rest[i] = r
         f = (d - r) * sk[i] / d
         out[a, 0] -= f * dx
@@ -517,7 +526,7 @@ def _rk4(sp, relax, pts, fixed, live, scratch):
     pos, vel = live
     xs, vs, F, ix, iv = scratch
     for i in range(dyn.shape[0]):  # stage 1 at s = (x, v)
-        p = dyn[i]
+        p = np.uint64(dyn[i])
         xs[p, 0], xs[p, 1] = pos[p, 0], pos[p, 1]
         vs[p, 0], vs[p, 1] = vel[p, 0], vel[p, 1]
     for stage in range(4):
@@ -526,7 +535,7 @@ def _rk4(sp, relax, pts, fixed, live, scratch):
         else:
             _spring_forces(sp, xs, F)
         for i in range(dyn.shape[0]):
-            p = dyn[i]
+            p = np.uint64(dyn[i])
             fx = F[p, 0] + (-K.DRAG) * vs[p, 0]
             fy = F[p, 1] + (-K.DRAG) * vs[p, 1]
             fy = fy - K.GRAVITY * K.MASS
@@ -558,7 +567,7 @@ def _rk4(sp, relax, pts, fixed, live, scratch):
                     xs[p, k] = pos[p, k] + kx
                     vs[p, k] = vel[p, k] + kv
     for i in range(dyn.shape[0]):
-        p = dyn[i]
+        p = np.uint64(dyn[i])
         if not fixed[p]:
             for k in range(2):
                 pos[p, k] = pos[p, k] + ix[p, k]
@@ -572,6 +581,7 @@ def _limit(pos, a, b, L0, hi, lo, q):
     ``q = (q_lo, q_hi)``: a squared length in this range passes the test for sure
     (``_pack._sure_inside``), which spares the square root and the division.
     """
+    a, b = np.uint64(a), np.uint64(b)
     dx, dy = pos[a, 0] - pos[b, 0], pos[a, 1] - pos[b, 1]
     dd = dx * dx + dy * dy
     if q[0] <= dd <= q[1]:
@@ -598,6 +608,7 @@ def _project(sp0, dyn, fixed, pos, delta, rigid):
     for i in range(sa.shape[0]):
         a, b = sa[i], sb[i]
         cx, cy, hit = _limit(pos, a, b, L0[i], K.STRETCH_HI, K.STRETCH_LO, qa[i])
+        a, b = np.uint64(a), np.uint64(b)
         if not hit:
             continue
         moved = True
@@ -609,7 +620,7 @@ def _project(sp0, dyn, fixed, pos, delta, rigid):
             delta[b, 1] += K.STRETCH_CORR * cy
     if moved:
         for i in range(dyn.shape[0]):
-            p = dyn[i]
+            p = np.uint64(dyn[i])
             pos[p, 0] = pos[p, 0] + delta[p, 0]
             pos[p, 1] = pos[p, 1] + delta[p, 1]
             delta[p, 0] = 0.0
@@ -617,8 +628,8 @@ def _project(sp0, dyn, fixed, pos, delta, rigid):
     cells, sides, spr_a, spr_b, rest0, qb = rigid
     for i in range(cells.shape[0]):
         for side in range(4):
-            s = sides[cells[i], side]
-            a, b = spr_a[s], spr_b[s]
+            s = np.uint64(sides[cells[i], side])
+            a, b = np.uint64(spr_a[s]), np.uint64(spr_b[s])
             cx, cy, hit = _limit(pos, a, b, rest0[s], K.RIGID_HI, K.RIGID_LO, qb[s])
             if hit:
                 pos[a, 0] -= K.RIGID_CORR * cx
@@ -762,7 +773,7 @@ def _step_world(topo, st, w, action):
         # 5. true velocities; track motion for the pair list and the certificates
         moved, moved_c = 0.0, 0.0
         for i in range(dyn.shape[0]):
-            p = dyn[i]
+            p = np.uint64(dyn[i])
             for k in range(2):
                 u[p, k] = (pos[p, k] - pos_last[p, k]) / K.DT
                 pos_last[p, k] = pos[p, k]
