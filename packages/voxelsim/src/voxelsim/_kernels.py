@@ -530,7 +530,7 @@ def _rk4(sp, relax, pts, fixed, live, scratch):
         xs[p, 0], xs[p, 1] = pos[p, 0], pos[p, 1]
         vs[p, 0], vs[p, 1] = vel[p, 0], vel[p, 1]
     for stage in range(4):
-        if stage == 0:  # xs = pos on every spring's points (all dynamic)
+        if stage == 0:  # xs = pos at stage 1 (points that never move keep xs = pos)
             _relax_spring_forces(sp, relax, pos, F)
         else:
             _spring_forces(sp, xs, F)
