@@ -90,11 +90,7 @@ class State(NamedTuple):
     goal: np.ndarray  # (S,)
     rest: np.ndarray  # current rest lengths, one per entry of ``aspr`` (same order)
     coll: np.ndarray  # (P, 2) collision forces of the substep
-    xs: np.ndarray  # (P, 2) RK4 stage state and scratch
-    vs: np.ndarray
-    force: np.ndarray
-    inc_x: np.ndarray
-    inc_v: np.ndarray
+    stage: np.ndarray  # (P, 10) RK4 scratch: stage x, stage v, force, increments of x and v
     delta: np.ndarray
     boxes: np.ndarray  # (N, 4) x0, x1, y0, y1 of each cell
     init_pos: np.ndarray  # snapshot 0
@@ -304,11 +300,7 @@ def new_state(models: Sequence[WorldModel], topo: Topology) -> State:
         goal=topo.rest0.copy(),
         rest=topo.aspr_L0.copy(),
         coll=z(P, 2),
-        xs=pos.copy(),  # static points keep their stage position = position
-        vs=z(P, 2),
-        force=z(P, 2),
-        inc_x=z(P, 2),
-        inc_v=z(P, 2),
+        stage=np.concatenate([pos, z(P, 8)], axis=1),  # points that never move: stage x = x
         delta=z(P, 2),
         boxes=_initial_boxes(pos, topo.cell_corners),
         init_pos=pos.copy(),
