@@ -280,10 +280,13 @@ def _lut_range(ox, o, x0, x1, y0, y1):
 def _static_pairs(boxes, static, buf, n, ox, s_obj, d_obj, static_first, start):
     """Pairs of a static object and a dynamic one, in canonical (outer, inner) order.
 
-    ``ox = (obj_surf, surf_cells, lut, obj_lut, obj_gx, obj_gy, obj_h, obj_w)``: the cells of
-    a static object are looked up through its grid instead of scanned. Returns (n, resume).
+    ``ox = (obj_surf, surf_cells, lut, obj_lut, obj_gx, obj_gy, obj_h, obj_w, obj_box)``: the
+    cells of a static object are looked up through its grid instead of scanned, and a box that
+    misses the union of the static object's cell boxes (``obj_box``) overlaps none of them.
+    Returns (n, resume).
     """
-    obj_surf, surf_cells, lut, obj_lut = ox[0], ox[1], ox[2], ox[3]
+    obj_surf, surf_cells, lut, obj_lut, ob = ox[0], ox[1], ox[2], ox[3], ox[8]
+    u0, u1, v0, v1 = ob[s_obj, 0], ob[s_obj, 1], ob[s_obj, 2], ob[s_obj, 3]
     d0, d1 = obj_surf[d_obj], obj_surf[d_obj + 1]
     if d1 == d0:
         return n, -1
@@ -299,6 +302,8 @@ def _static_pairs(boxes, static, buf, n, ox, s_obj, d_obj, static_first, start):
             x1 = max(x1, boxes[c, 1])
             y0 = min(y0, boxes[c, 2])
             y1 = max(y1, boxes[c, 3])
+        if x1 < u0 or u1 < x0 or y1 < v0 or v1 < y0:
+            return n, -1
         r0, r1, c0, c1 = _lut_range(ox, s_obj, x0, x1, y0, y1)
         for r in range(r0, r1 + 1):
             for cc in range(c0, c1 + 1):
@@ -317,7 +322,9 @@ def _static_pairs(boxes, static, buf, n, ox, s_obj, d_obj, static_first, start):
                         n += 1
     else:
         for i in range(d0, d1):
-            a = surf_cells[i]
+            a = np.uint64(surf_cells[i])
+            if boxes[a, 1] < u0 or u1 < boxes[a, 0] or boxes[a, 3] < v0 or v1 < boxes[a, 2]:
+                continue
             r0, r1, c0, c1 = _lut_range(
                 ox, s_obj, boxes[a, 0], boxes[a, 1], boxes[a, 2], boxes[a, 3]
             )
@@ -710,6 +717,7 @@ def _step_world(topo, st, w, action):
         topo.obj_gy,
         topo.obj_h,
         topo.obj_w,
+        topo.obj_box,
     )
     dsurf = topo.dyn_surf[topo.w_dsurf[w] : topo.w_dsurf[w + 1]]
     p0, p1 = topo.w_pt[w], topo.w_pt[w + 1]

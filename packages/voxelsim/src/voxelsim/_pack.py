@@ -63,6 +63,7 @@ class Topology(NamedTuple):
     obj_w: np.ndarray
     obj_lut: np.ndarray  # (O+1,) offsets into lut (static objects only)
     lut: np.ndarray  # row-major cell index per grid cell of a static object, -1 if none
+    obj_box: np.ndarray  # (O, 4) union of a static object's surface-cell boxes (x0 x1 y0 y1)
     cell_corners: np.ndarray  # (N, 4)
     cell_sides: np.ndarray  # (N, 4)
     cell_surface: np.ndarray  # (N, 4) bool
@@ -126,6 +127,7 @@ def pack(models: Sequence[WorldModel]) -> Topology:
     fixed, spr_a, spr_b, rest0, stiff = [], [], [], [], []
     dyn_pts, aspr, rig_cells, act_springs, act_count, touched = [], [], [], [], [], []
     obj_robot, obj_static, surf_cells, gx, gy, oh, ow, luts = [], [], [], [], [], [], [], []
+    obj_box = []
     corners, sides, surface, ends, rc, cstatic = [], [], [], [], [], []
     n_pt = n_sp = n_cell = 0
     counts = {k: [] for k in ("pt", "dyn", "aspr", "rig", "act", "obj", "touch")}
@@ -172,8 +174,11 @@ def pack(models: Sequence[WorldModel]) -> Topology:
                 lut[r * w + c] = surf + n_cell
                 luts.append(lut)
                 lut_counts.append(lut.size)
+                xy = m.pos0[m.cell_corners[surf]].reshape(-1, 2)
+                obj_box.append([xy[:, 0].min(), xy[:, 0].max(), xy[:, 1].min(), xy[:, 1].max()])
             else:
                 lut_counts.append(0)
+                obj_box.append([np.inf, -np.inf, np.inf, -np.inf])
             del oi
         n_surf = [int(m.cell_surface[i.cells].any(axis=1).sum()) for i in m.objects]
         dyn_obj = [not obj_static[-len(m.objects) + k] for k in range(len(m.objects))]
@@ -240,6 +245,7 @@ def pack(models: Sequence[WorldModel]) -> Topology:
         obj_w=np.array(ow, dtype=np.int64),
         obj_lut=_offsets(lut_counts),
         lut=cat(luts, np.int64),
+        obj_box=cat(obj_box, np.float64, (4,)),
         cell_corners=cat(corners, np.int64, (4,)),
         cell_sides=cat(sides, np.int64, (4,)),
         cell_surface=cat(surface, bool, (4,)),
