@@ -63,15 +63,22 @@ rest = np.repeat(st.rest[:, None], L, axis=1) * (1 + rng.normal(0.0, 1e-2, (n, L
 X, Y = np.ascontiguousarray(pos[:, :, 0].T), np.ascontiguousarray(pos[:, :, 1].T)
 FX, FY = np.zeros((P, L)), np.zeros((P, L))
 lanes(sa, sb, sk, rest, X, Y, FX, FY)
+
+
+def stage_of(w):  # the engine's RK4 scratch of world w: stage x in columns 0-1, force 4-5
+    S = np.zeros((P, st.stage.shape[1]))
+    S[:, 0:2] = pos[w]
+    return S
+
+
 for w in range(L):
-    out = np.zeros((P, 2))
-    sp = (sa, sb, sk, np.ascontiguousarray(rest[:, w]))
-    _spring_forces(sp, np.ascontiguousarray(pos[w]), out)
-    assert np.array_equal(out[:, 0], FX[:, w]) and np.array_equal(out[:, 1], FY[:, w]), w
-xs, out, r0 = np.ascontiguousarray(pos[0]), np.zeros((P, 2)), np.ascontiguousarray(rest[:, 0])
+    S = stage_of(w)
+    _spring_forces((sa, sb, sk, np.ascontiguousarray(rest[:, w])), S)
+    assert np.array_equal(S[:, 4], FX[:, w]) and np.array_equal(S[:, 5], FY[:, w]), w
+S0, r0 = stage_of(0), np.ascontiguousarray(rest[:, 0])
 reps = 5000
 sp0 = (sa, sb, sk, r0)
-t_scalar = min(timeit.repeat(lambda: _spring_forces(sp0, xs, out), number=reps, repeat=5))
+t_scalar = min(timeit.repeat(lambda: _spring_forces(sp0, S0), number=reps, repeat=5))
 t_lanes = min(timeit.repeat(lambda: lanes(sa, sb, sk, rest, X, Y, FX, FY), number=reps, repeat=5))
 packed = "vsqrtpd" in lanes.inspect_asm(lanes.signatures[0])
 print(f"{t_scalar / reps / n * 1e9:.2f} {t_lanes / reps / n / L * 1e9:.2f} {packed}")
