@@ -588,12 +588,12 @@ def _rk4(sp, relax, pts, fixed, live, S):
 
 @jit
 def _limit(pos, a, b, L0, hi, lo, q):
-    """Correction vector of a length projection (spec 3.4), or (0, 0, False).
+    """Correction of a length projection (spec 3.4) of points ``a``, ``b`` (unsigned indices),
+    or (0, 0, False).
 
     ``q = (q_lo, q_hi)``: a squared length in this range passes the test for sure
     (``_pack._sure_inside``), which spares the square root and the division.
     """
-    a, b = np.uint64(a), np.uint64(b)
     dx, dy = pos[a, 0] - pos[b, 0], pos[a, 1] - pos[b, 1]
     dd = dx * dx + dy * dy
     if q[0] <= dd <= q[1]:
@@ -618,9 +618,8 @@ def _project(sp0, dyn, fixed, pos, delta, rigid):
     sa, sb, L0, qa = sp0
     moved = False  # ``delta`` is zero on the dynamic points between calls
     for i in range(sa.shape[0]):
-        a, b = sa[i], sb[i]
+        a, b = np.uint64(sa[i]), np.uint64(sb[i])
         cx, cy, hit = _limit(pos, a, b, L0[i], K.STRETCH_HI, K.STRETCH_LO, qa[i])
-        a, b = np.uint64(a), np.uint64(b)
         if not hit:
             continue
         moved = True
@@ -670,7 +669,7 @@ def _set_action(topo, st, w, action):
 def _step_world(topo, st, w, action):
     """One env step of world ``w``; True if unstable (no snapshot, counter not advanced)."""
     prof = st.prof
-    t = _lap(prof, w, _STEP, cycle_counter() if PROFILE else np.uint64(0))
+    t = cycle_counter() if PROFILE else np.uint64(0)
     _set_action(topo, st, w, action)
     s0, s1 = topo.w_aspr[w], topo.w_aspr[w + 1]
     d0, d1 = topo.w_dyn[w], topo.w_dyn[w + 1]

@@ -217,6 +217,7 @@ def pack(models: Sequence[WorldModel]) -> Topology:
             np.concatenate(parts) if parts else np.zeros((0, *shape_tail), dtype)
         )
 
+    aspr_L0 = np.ascontiguousarray(cat(rest0, np.float64)[cat(aspr, np.int64)])
     return Topology(
         fixed=cat(fixed, bool),
         spr_a=cat(spr_a, np.int64),
@@ -258,10 +259,8 @@ def pack(models: Sequence[WorldModel]) -> Topology:
         aspr_a=np.ascontiguousarray(cat(spr_a, np.int64)[cat(aspr, np.int64)]),
         aspr_b=np.ascontiguousarray(cat(spr_b, np.int64)[cat(aspr, np.int64)]),
         aspr_k=np.ascontiguousarray(cat(stiff, np.float64)[cat(aspr, np.int64)]),
-        aspr_L0=np.ascontiguousarray(cat(rest0, np.float64)[cat(aspr, np.int64)]),
-        aspr_q=_sure_inside(
-            cat(rest0, np.float64)[cat(aspr, np.int64)], K.STRETCH_LO, K.STRETCH_HI
-        ),
+        aspr_L0=aspr_L0,
+        aspr_q=_sure_inside(aspr_L0, K.STRETCH_LO, K.STRETCH_HI),
         spr_rq=_sure_inside(cat(rest0, np.float64), K.RIGID_LO, K.RIGID_HI),
     )
 
