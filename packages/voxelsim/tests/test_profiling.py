@@ -14,14 +14,15 @@ from voxelsim._pack import PHASES
 
 BODY = np.array([[3, 3, 0, 0, 1], [0, 3, 0, 1, 2], [4, 1, 0, 3, 2], [0, 4, 4, 3, 4]])
 STEPS = 6
+WORLDS = 5  # a lane group of four (voxelsim._lanes) and one world stepped alone
 
 RUN = r"""
 import json, sys
 import numpy as np
 import voxelsim as vs
 body = np.array(json.loads(sys.argv[1]))
-sim = vs.Simulator([vs.worlds.TASK_WORLDS["Carrier-v0"](body)] * 2)
-acts = np.random.default_rng(3).uniform(0.6, 1.6, ({steps}, 2, sim.max_actuators))
+sim = vs.Simulator([vs.worlds.TASK_WORLDS["Carrier-v0"](body)] * {worlds})
+acts = np.random.default_rng(3).uniform(0.6, 1.6, ({steps}, {worlds}, sim.max_actuators))
 for a in acts:
     sim.step(a)
 pos, vel = sim.snapshot()
@@ -32,7 +33,7 @@ print(json.dumps({{"pos": pos.tolist(), "vel": vel.tolist(),
 
 def _run(profile: bool) -> dict:
     env = dict(os.environ, VOXELSIM_PROFILE="1" if profile else "0")
-    code = RUN.format(steps=STEPS)
+    code = RUN.format(steps=STEPS, worlds=WORLDS)
     out = subprocess.run(
         [sys.executable, "-c", code, json.dumps(BODY.tolist())],
         capture_output=True,
@@ -50,7 +51,7 @@ def test_profiling_build_times_every_phase_and_changes_no_number() -> None:
     assert timed["vel"] == normal["vel"]
     assert np.all(np.array(normal["prof"]) == 0)
     prof = np.array(timed["prof"])
-    assert prof.shape == (2, len(PHASES))
+    assert prof.shape == (WORLDS, len(PHASES))
     assert np.all(prof > 0), dict(zip(PHASES, prof.min(axis=0), strict=True))
 
 

@@ -11,6 +11,8 @@ builds are never written to numba's cache, so the two builds cannot mix.
 """
 
 import os
+from collections.abc import Iterator
+from contextlib import contextmanager
 
 import numba
 from llvmlite import ir
@@ -22,6 +24,9 @@ PROFILE = os.environ.get("VOXELSIM_PROFILE", "") == "1"
 JIT = {"cache": not PROFILE, "nogil": True, "fastmath": False, "error_model": "numpy"}
 jit = numba.njit(**JIT)
 jit_parallel = numba.njit(parallel=True, **JIT)
+# numba-level inlining, for the phases of a substep that both step paths call once per
+# substep: a call boundary passes every array of their tuples as separate arguments
+jit_inline = numba.njit(inline="always", **JIT)
 
 
 @intrinsic
@@ -34,3 +39,20 @@ def cycle_counter(typingctx):
         return builder.call(fn, [])
 
     return types.uint64(), codegen
+
+
+@contextmanager
+def slp() -> Iterator[None]:
+    """Compile inside this block with LLVM's SLP vectoriser on.
+
+    It packs the four lanes of ``voxelsim._lanes`` into vector instructions. numba turns it
+    off by default (process-wide, after miscompilations reported in 2023, numba PR 8852), so
+    it is switched on only while the step kernel compiles; the tests check the packed code
+    against the scalar kernels and the reference stepper bit for bit.
+    """
+    old = numba.config.SLP_VECTORIZE
+    numba.config.SLP_VECTORIZE = 1
+    try:
+        yield
+    finally:
+        numba.config.SLP_VECTORIZE = old

@@ -21,7 +21,8 @@ import numba
 import numpy as np
 
 from voxelsim import constants as K
-from voxelsim._jit import PROFILE, cycle_counter, jit, jit_parallel
+from voxelsim._jit import PROFILE, cycle_counter, jit, jit_inline, jit_parallel
+from voxelsim._lanes import NL, lanes_begin, lanes_store_rest, rk4
 
 PAIR_MARGIN = 0.04  # Verlet-list margin (simulator units) of the dynamic broad phase
 _SIDES_AT = np.array([[0, 3], [0, 1], [2, 3], [2, 1]], dtype=np.int64)  # TL, TR, BL, BR
@@ -147,13 +148,13 @@ def _intersects(pos, p1, p2, q1, q2):
 
 
 @jit
-def _narrow(cx, buf, n, epoch, D):
+def _narrow(cx, w, buf, n, epoch, D):
     """resolve(A, B) then resolve(B, A) (spec 5.1, 5.2, 5.4) for the ``n`` pairs in ``buf``.
 
     The broad phase only collects the overlapping pairs, in canonical order; this one loop
     applies the contact response to all of them (the body of resolve is written inline: a
     call per pair with the arrays it needs costs more than the test itself).
-    ``cx = (pos, u, coll, boxes, corners, surface, ends, mirror, free, stamps, w, cert)``;
+    ``cx = (pos, u, coll, boxes, corners, surface, ends, mirror, free, stamps, cert)``;
     the collectors never pass a pair of two cells that cannot move.
 
     A listed pair none of whose corner tests can pass while no point moves more than ``D``
@@ -161,7 +162,7 @@ def _narrow(cx, buf, n, epoch, D):
     with its mirror: the listed-pair collector leaves it out until the epoch ends, which
     changes no number.
     """
-    pos, u, coll, boxes, corners, surface, ends, mirror, free, stamps, w, cert = cx
+    pos, u, coll, boxes, corners, surface, ends, mirror, free, stamps, cert = cx
     stamp = stamps[w]
     contact, skip, sure = False, False, False
     for j in range(2 * n):
@@ -665,26 +666,13 @@ def _set_action(topo, st, w, action):
         goal[s] = rest0[s] * (goal[s] / topo.act_count[s])
 
 
-@jit
-def _step_world(topo, st, w, action):
-    """One env step of world ``w``; True if unstable (no snapshot, counter not advanced)."""
-    prof = st.prof
-    t = cycle_counter() if PROFILE else np.uint64(0)
-    _set_action(topo, st, w, action)
+@jit_inline
+def _views(topo, st, w):
+    """World ``w``'s slices for RK4 and the projection: ``(sp, relax, dyn, sp0, rigid)``."""
     s0, s1 = topo.w_aspr[w], topo.w_aspr[w + 1]
-    d0, d1 = topo.w_dyn[w], topo.w_dyn[w + 1]
-    aspr, goal = topo.aspr[s0:s1], st.goal
-    sa, sb, sk, sL0 = (
-        topo.aspr_a[s0:s1],
-        topo.aspr_b[s0:s1],
-        topo.aspr_k[s0:s1],
-        topo.aspr_L0[s0:s1],
-    )
-    rest = st.rest[s0:s1]
-    dyn = topo.dyn_pts[d0:d1]
-    pos, vel, pos_last, u, coll, ref_pos = st.pos, st.vel, st.pos_last, st.u, st.coll, st.ref_pos
-    fixed, corners = topo.fixed, topo.cell_corners
-    sp, sp0, pts = (sa, sb, sk, rest), (sa, sb, sL0, topo.aspr_q[s0:s1]), (dyn, coll)
+    sa, sb = topo.aspr_a[s0:s1], topo.aspr_b[s0:s1]
+    sp = (sa, sb, topo.aspr_k[s0:s1], st.rest[s0:s1])
+    sp0 = (sa, sb, topo.aspr_L0[s0:s1], topo.aspr_q[s0:s1])
     rigid = (
         topo.rig_cells[topo.w_rig[w] : topo.w_rig[w + 1]],
         topo.cell_sides,
@@ -693,18 +681,27 @@ def _step_world(topo, st, w, action):
         topo.rest0,
         topo.spr_rq,
     )
+    dyn = topo.dyn_pts[topo.w_dyn[w] : topo.w_dyn[w + 1]]
+    return sp, (topo.aspr[s0:s1], st.goal), dyn, sp0, rigid
+
+
+@jit_inline
+def _bind(topo, st):
+    """The batch arrays of the per-substep phases, taken out of the big tuples once per step:
+    ``cx`` for the narrow phase, ``ox`` for static objects, ``lx`` for the broad phase and
+    ``vx`` for the end of a substep."""
+    pos, u, coll = st.pos, st.u, st.coll
     cx = (
         pos,
         u,
         coll,
         st.boxes,
-        corners,
+        topo.cell_corners,
         topo.cell_surface,
         topo.cell_ends,
         st.pair_mirror,
         st.pair_free,
         st.stamp,
-        w,
         st.cert,
     )
     ox = (
@@ -718,115 +715,274 @@ def _step_world(topo, st, w, action):
         topo.obj_w,
         topo.obj_box,
     )
-    dsurf = topo.dyn_surf[topo.w_dsurf[w] : topo.w_dsurf[w + 1]]
+    lx = (
+        st.boxes,
+        topo.cell_static,
+        topo.cell_rc,
+        st.pairs,
+        st.pair_count,
+        st.pair_seg,
+        st.cert,
+        topo.obj_static,
+        topo.obj_robot,
+        topo.obj_surf,
+        st.narrow,
+        topo.w_obj,
+        topo.w_pcap,
+        st.cert_epoch,
+        st.cert_margin,
+        st.cert_moved,
+        st.overflow,
+    )
+    vx = (u, st.pos_last, st.ref_pos, st.cert_pos, st.list_ok, st.cert_margin, st.cert_moved)
+    return cx, ox, lx, vx
+
+
+@jit_inline
+def _prepare(cx, w, p0, p1, dyn_surf, s0, s1, prof, t):
+    """Start a substep of world ``w``: new stamp, collision forces cleared, moving boxes."""
+    pos, coll, boxes, corners, stamp = cx[0], cx[2], cx[3], cx[4], cx[9]
+    stamp[w] += 1  # new substep: no pair is known to be contact-free yet
+    for i in range(p0, p1):
+        coll[i, 0] = 0.0
+        coll[i, 1] = 0.0
+    t = _lap(prof, w, _CLEAR, t)
+    for i in range(s0, s1):
+        _cell_box(pos, corners, boxes, dyn_surf[i])
+    return _lap(prof, w, _BOXES, t)
+
+
+@jit_inline
+def _contacts(cx, ox, lx, w, prof, t):
+    """Collision forces of world ``w`` from the current state (spec 5) once its pair list is
+    valid; returns (the instability verdict, t)."""
+    boxes, static, rc, pairs, pair_count, pair_seg, cert = lx[:7]
+    obj_static, obj_robot, obj_surf, narrow, w_obj, w_pcap = lx[7:13]
+    cert_epoch, cert_margin, cert_moved, overflows = lx[13:]
+    buf = narrow[w]
+    o0, o1, base = w_obj[w], w_obj[w + 1], w_pcap[w]
+    # certificates made now must hold until no point has moved more than the margin
+    epoch, D = cert_epoch[w], cert_margin[w] + cert_moved[w]
+    overflow = overflows[w]
+    unstable = False
+    seg, n = 0, 0
+    for oi in range(o0, o1):
+        count = 0
+        for oj in range(oi, o1):
+            si, sj = obj_static[oi], obj_static[oj]
+            lo, hi = base + pair_seg[w, seg], base + pair_seg[w, seg + 1]
+            resume = lo if not (si or sj or overflow) else 0
+            while resume >= 0 and not (si and sj):
+                if n == buf.shape[0]:
+                    t = _lap(prof, w, _BROAD, t)
+                    _narrow(cx, w, buf, n, epoch, D)
+                    t = _lap(prof, w, _NARROW, t)
+                    n = 0
+                c = 0
+                if sj:
+                    n, resume = _static_pairs(boxes, static, buf, n, ox, oj, oi, False, resume)
+                elif si:
+                    n, resume = _static_pairs(boxes, static, buf, n, ox, oi, oj, True, resume)
+                elif overflow:
+                    n, c, resume = _brute_pairs(boxes, static, buf, n, ox, rc, oi, oj, resume)
+                else:
+                    n, c, resume = _listed_pairs(
+                        boxes, buf, n, pairs, pair_count, cert, epoch, resume, hi
+                    )
+                count += c
+            seg += 1
+        if obj_robot[oi] and count > obj_surf[oi + 1] - obj_surf[oi]:
+            unstable = True
+    t = _lap(prof, w, _BROAD, t)
+    _narrow(cx, w, buf, n, epoch, D)
+    return unstable, _lap(prof, w, _NARROW, t)
+
+
+@jit_inline
+def _settle(views, fixed, pos, delta, vx, w, prof, t):
+    """End a substep of world ``w``: edge-length projection (spec 3.4), true velocities
+    (3.5), motion tracking for the pair list and the certificates. Returns (True if a new
+    certificate epoch must start, t)."""
+    dyn, sp0, rigid = views[2], views[3], views[4]
+    u, pos_last, ref_pos, cert_pos, list_ok, cert_margin, cert_moved = vx
+    _project(sp0, dyn, fixed, pos, delta, rigid)
+    t = _lap(prof, w, _PROJECT, t)
+    moved, moved_c = 0.0, 0.0
+    for i in range(dyn.shape[0]):
+        p = np.uint64(dyn[i])
+        for k in range(2):
+            u[p, k] = (pos[p, k] - pos_last[p, k]) / K.DT
+            pos_last[p, k] = pos[p, k]
+            moved = max(moved, abs(pos[p, k] - ref_pos[p, k]))
+            moved_c = max(moved_c, abs(pos[p, k] - cert_pos[p, k]))
+    if not moved <= 0.5 * PAIR_MARGIN:  # also true for NaN
+        list_ok[w] = False
+    if moved_c <= cert_margin[w]:
+        cert_moved[w] = moved_c
+        return False, t
+    return True, t  # also for NaN
+
+
+@jit
+def _snapshot(topo, st, w):
+    """A completed env step: count it and keep the current and previous snapshots."""
+    st.steps[w] += 1
+    for p in range(topo.w_pt[w], topo.w_pt[w + 1]):
+        for k in range(2):
+            st.prev_pos[p, k] = st.snap_pos[p, k]
+            st.prev_vel[p, k] = st.snap_vel[p, k]
+            st.snap_pos[p, k] = st.pos[p, k]
+            st.snap_vel[p, k] = st.vel[p, k]
+
+
+@jit
+def _step_world(topo, st, w, action):
+    """One env step of world ``w``; True if unstable (no snapshot, counter not advanced)."""
+    prof = st.prof
+    t = cycle_counter() if PROFILE else np.uint64(0)
+    _set_action(topo, st, w, action)
+    views = _views(topo, st, w)
+    sp, relax, dyn = views[0], views[1], views[2]
+    pos, vel, coll, fixed, delta = st.pos, st.vel, st.coll, topo.fixed, st.delta
+    cx, ox, lx, vx = _bind(topo, st)
     p0, p1 = topo.w_pt[w], topo.w_pt[w + 1]
-    o0, o1 = topo.w_obj[w], topo.w_obj[w + 1]
-    obj_static, obj_robot, obj_surf = topo.obj_static, topo.obj_robot, topo.obj_surf
-    base = topo.w_pcap[w]
-    boxes, pairs, pair_count, pair_seg = st.boxes, st.pairs, st.pair_count, st.pair_seg
-    static, rc = topo.cell_static, topo.cell_rc
-    cert, cert_pos = st.cert, st.cert_pos
-    buf = st.narrow[w]
+    dyn_surf, s0, s1 = topo.dyn_surf, topo.w_dsurf[w], topo.w_dsurf[w + 1]
+    list_ok, stage = st.list_ok, st.stage
     t = _lap(prof, w, _STEP, t)
     for _ in range(K.SUBSTEPS):
-        st.stamp[w] += 1  # new substep: no pair is known to be contact-free yet
         # 1. collision forces from the current state (spec 5) and the instability verdict
-        for i in range(p0, p1):
-            coll[i, 0] = 0.0
-            coll[i, 1] = 0.0
-        t = _lap(prof, w, _CLEAR, t)
-        for i in range(dsurf.shape[0]):
-            _cell_box(pos, corners, boxes, dsurf[i])
-        t = _lap(prof, w, _BOXES, t)
-        if not st.list_ok[w]:
+        t = _prepare(cx, w, p0, p1, dyn_surf, s0, s1, prof, t)
+        if not list_ok[w]:
             _build_pairs(topo, st, w)
         t = _lap(prof, w, _LIST, t)
-        # certificates made now must hold until no point has moved more than the margin
-        epoch, D = st.cert_epoch[w], st.cert_margin[w] + st.cert_moved[w]
-        overflow = st.overflow[w]
-        unstable = False
-        seg, n = 0, 0
-        for oi in range(o0, o1):
-            count = 0
-            for oj in range(oi, o1):
-                si, sj = obj_static[oi], obj_static[oj]
-                lo, hi = base + pair_seg[w, seg], base + pair_seg[w, seg + 1]
-                resume = lo if not (si or sj or overflow) else 0
-                while resume >= 0 and not (si and sj):
-                    if n == buf.shape[0]:
-                        t = _lap(prof, w, _BROAD, t)
-                        _narrow(cx, buf, n, epoch, D)
-                        t = _lap(prof, w, _NARROW, t)
-                        n = 0
-                    c = 0
-                    if sj:
-                        n, resume = _static_pairs(boxes, static, buf, n, ox, oj, oi, False, resume)
-                    elif si:
-                        n, resume = _static_pairs(boxes, static, buf, n, ox, oi, oj, True, resume)
-                    elif overflow:
-                        n, c, resume = _brute_pairs(boxes, static, buf, n, ox, rc, oi, oj, resume)
-                    else:
-                        n, c, resume = _listed_pairs(
-                            boxes, buf, n, pairs, pair_count, cert, epoch, resume, hi
-                        )
-                    count += c
-                seg += 1
-            if obj_robot[oi] and count > obj_surf[oi + 1] - obj_surf[oi]:
-                unstable = True
-        t = _lap(prof, w, _BROAD, t)
-        _narrow(cx, buf, n, epoch, D)
-        t = _lap(prof, w, _NARROW, t)
+        unstable, t = _contacts(cx, ox, lx, w, prof, t)
         # 2-4. rest-length relaxation with RK4, then the edge-length projection
-        _rk4(sp, (aspr, goal), pts, fixed, (pos, vel), st.stage)
+        _rk4(sp, relax, (dyn, coll), fixed, (pos, vel), stage)
         t = _lap(prof, w, _RK4, t)
-        _project(sp0, dyn, fixed, pos, st.delta, rigid)
-        t = _lap(prof, w, _PROJECT, t)
         # 5. true velocities; track motion for the pair list and the certificates
-        moved, moved_c = 0.0, 0.0
-        for i in range(dyn.shape[0]):
-            p = np.uint64(dyn[i])
-            for k in range(2):
-                u[p, k] = (pos[p, k] - pos_last[p, k]) / K.DT
-                pos_last[p, k] = pos[p, k]
-                moved = max(moved, abs(pos[p, k] - ref_pos[p, k]))
-                moved_c = max(moved_c, abs(pos[p, k] - cert_pos[p, k]))
-        if not moved <= 0.5 * PAIR_MARGIN:  # also true for NaN
-            st.list_ok[w] = False
-        if moved_c <= st.cert_margin[w]:
-            st.cert_moved[w] = moved_c
-        else:  # also for NaN
+        renew, t = _settle(views, fixed, pos, delta, vx, w, prof, t)
+        if renew:
             _new_epoch(topo, st, w)
         t = _lap(prof, w, _VEL, t)
         # 6. instability ends the step at once (spec 3.1)
         if unstable:
             return True
-    st.steps[w] += 1
-    for p in range(p0, p1):
-        for k in range(2):
-            st.prev_pos[p, k] = st.snap_pos[p, k]
-            st.prev_vel[p, k] = st.snap_vel[p, k]
-            st.snap_pos[p, k] = pos[p, k]
-            st.snap_vel[p, k] = vel[p, k]
+    _snapshot(topo, st, w)
     _lap(prof, w, _STEP, t)
     return False
+
+
+@jit
+def _share(prof, ws, live, n_live, phase, t):
+    """Profiling builds: ``_lap`` for a phase of a lane group, shared by its live worlds."""
+    if PROFILE and n_live > 0:
+        now = cycle_counter()
+        for lane in range(NL):
+            if live[lane]:
+                prof[ws[lane], phase] += (now - t) // np.uint64(n_live)
+        return now
+    return t
+
+
+@jit
+def _step_lanes(topo, st, g, actions, active, unstable):
+    """One env step of the worlds of lane group ``g`` (identical topologies, voxelsim._lanes):
+    each world's contact phase and projection run alone, the group's RK4 in lanes. Every
+    world gets the numbers ``_step_world`` would give it; ``unstable`` gets the verdicts."""
+    prof = st.prof
+    t = cycle_counter() if PROFILE else np.uint64(0)
+    ws, live, unst, src = topo.g_w[g], st.g_live[g], st.g_unst[g], st.g_src[g]
+    n_live, first = 0, -1
+    for lane in range(NL):
+        live[lane] = lane < topo.g_n[g] and active[ws[lane]]
+        if lane < topo.g_n[g]:
+            unstable[ws[lane]] = False
+        if live[lane]:
+            n_live += 1
+            first = lane if first < 0 else first
+    if n_live == 0:
+        return
+    d0 = np.empty(NL, dtype=np.int64)
+    for lane in range(NL):
+        src[lane] = ws[lane] if live[lane] else ws[first]
+        d0[lane] = topo.w_dyn[src[lane]]
+        if live[lane]:
+            _set_action(topo, st, ws[lane], actions[ws[lane]])
+    LS = st.lanes[topo.g_ls[g] : topo.g_ls[g + 1]]
+    LR = st.lane_rest[topo.g_lr[g] : topo.g_lr[g + 1]]
+    LG = st.lane_goal[topo.g_lr[g] : topo.g_lr[g + 1]]
+    w0 = ws[first]
+    n_dyn = topo.w_dyn[w0 + 1] - topo.w_dyn[w0]
+    dfixed = topo.dyn_fixed[topo.w_dyn[w0] : topo.w_dyn[w0 + 1]]
+    s0, s1 = topo.w_aspr[w0], topo.w_aspr[w0 + 1]
+    lsp = (topo.aspr_la[s0:s1], topo.aspr_lb[s0:s1], topo.aspr_k[s0:s1])
+    pos, vel, coll, fixed, delta = st.pos, st.vel, st.coll, topo.fixed, st.delta
+    rest, w_aspr, dyn_pts = st.rest, topo.w_aspr, topo.dyn_pts
+    lanes_begin(
+        LS, LR, LG, src, n_dyn, rest, st.goal, topo.aspr, w_aspr, topo.xtra, topo.w_xtra, pos
+    )
+    cx, ox, lx, vx = _bind(topo, st)
+    w_pt, dyn_surf, w_dsurf, list_ok = topo.w_pt, topo.dyn_surf, topo.w_dsurf, st.list_ok
+    planed = st.g_plane[g]
+    t = _share(prof, ws, live, n_live, _STEP, t)
+    for _ in range(K.SUBSTEPS):
+        for lane in range(NL):
+            if not live[lane]:
+                continue
+            w = ws[lane]
+            p0, p1, c0, c1 = w_pt[w], w_pt[w + 1], w_dsurf[w], w_dsurf[w + 1]
+            t = _prepare(cx, w, p0, p1, dyn_surf, c0, c1, prof, t)
+            if not list_ok[w]:
+                _build_pairs(topo, st, w)
+            t = _lap(prof, w, _LIST, t)
+            unst[lane], t = _contacts(cx, ox, lx, w, prof, t)
+        planed = rk4(LS, LR, LG, lsp, dyn_pts, d0, dfixed, live, pos, vel, coll, planed)
+        t = _share(prof, ws, live, n_live, _RK4, t)
+        for lane in range(NL):
+            if not live[lane]:
+                continue
+            w = ws[lane]
+            renew, t = _settle(_views(topo, st, w), fixed, pos, delta, vx, w, prof, t)
+            if renew:
+                _new_epoch(topo, st, w)
+            t = _lap(prof, w, _VEL, t)
+            if unst[lane]:  # instability ends this world's step at once (spec 3.1)
+                unstable[w] = True
+                live[lane] = False
+                n_live -= 1
+                lanes_store_rest(LR, rest, w_aspr[w], w_aspr[w + 1], lane)
+        if n_live == 0:
+            break
+    st.g_plane[g] = planed
+    for lane in range(NL):
+        if live[lane]:
+            w = ws[lane]
+            lanes_store_rest(LR, rest, w_aspr[w], w_aspr[w + 1], lane)
+            _snapshot(topo, st, w)
+    _share(prof, ws, live, n_live, _STEP, t)
 
 
 @jit_parallel
 def step_batch(topo, st, actions, active, unstable):
     """Step every world ``w`` with ``active[w]`` once; ``unstable[w]`` gets the verdict.
 
-    Returns -1, or ``w * actions.shape[1] + i`` for the first non-finite action of an
+    Worlds run in step groups (``Topology.g_w``): a lane group together, any other world
+    alone. Returns -1, or ``w * actions.shape[1] + i`` for the first non-finite action of an
     existing actuator (``i`` < world ``w``'s actuator count), in which case nothing is stepped.
     """
     for w in range(actions.shape[0]):
         for i in range(topo.w_act[w + 1] - topo.w_act[w]):
             if not math.isfinite(actions[w, i]):
                 return w * actions.shape[1] + i
-    for w in numba.prange(actions.shape[0]):
-        if active[w]:
-            unstable[w] = _step_world(topo, st, w, actions[w])
+    for g in numba.prange(topo.g_n.shape[0]):
+        if topo.g_lanes[g]:
+            _step_lanes(topo, st, g, actions, active, unstable)
         else:
-            unstable[w] = False
+            w = topo.g_w[g, 0]
+            if active[w]:
+                unstable[w] = _step_world(topo, st, w, actions[w])
+            else:
+                unstable[w] = False
     return -1
 
 

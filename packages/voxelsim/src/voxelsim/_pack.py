@@ -16,9 +16,14 @@ import numpy as np
 
 from voxelsim import constants as K
 from voxelsim._build import WorldModel
+from voxelsim._lanes import NC, NCOL, NL, PL
 
 NARROW_BUFFER = 512  # pairs collected before the narrow phase runs (it flushes when full)
 CERT_MARGIN = 0.005  # motion (simulator units) a contact-free certificate covers (_kernels)
+# Identical worlds are stepped in lane groups of up to NL (voxelsim._lanes) when at least this
+# many share a topology: a group costs about what NL single worlds' RK4 would at half the rate,
+# so two worlds are cheaper stepped alone.
+LANES_MIN = 3
 # Phases of an env step timed by profiling builds (voxelsim._jit.PROFILE), in State.prof order.
 PHASES = (
     "clear forces",
@@ -79,6 +84,16 @@ class Topology(NamedTuple):
     aspr_L0: np.ndarray
     aspr_q: np.ndarray  # (len(aspr), 2) squared lengths surely inside projection pass A's bounds
     spr_rq: np.ndarray  # (S, 2) the same for pass B's rigid bounds
+    aspr_la: np.ndarray  # lane rows (voxelsim._lanes) of the ends of the springs in ``aspr``
+    aspr_lb: np.ndarray
+    dyn_fixed: np.ndarray  # fixed flag of each entry of ``dyn_pts``
+    w_xtra: np.ndarray  # (B+1,) offsets into xtra
+    xtra: np.ndarray  # non-dynamic ends of active springs (lane rows after the dynamic points)
+    g_w: np.ndarray  # (G, NL) worlds of each step group, -1 past g_n
+    g_n: np.ndarray  # (G,) worlds in the group
+    g_lanes: np.ndarray  # (G,) bool: stepped as lanes (else g_n = 1, stepped alone)
+    g_ls: np.ndarray  # (G+1,) offsets into State.lanes
+    g_lr: np.ndarray  # (G+1,) offsets into State.lane_rest and lane_goal
 
 
 class State(NamedTuple):
@@ -116,6 +131,13 @@ class State(NamedTuple):
     cert_moved: np.ndarray  # (B,) largest coordinate change of a point since cert_pos
     cert_margin: np.ndarray  # (B,) the epoch ends when a point has moved more than this
     prof: np.ndarray  # (B, len(PHASES)) CPU cycles per phase (profiling builds only)
+    lanes: np.ndarray  # stage state of the lane groups (voxelsim._lanes layout)
+    lane_rest: np.ndarray  # (rest, goal) lengths of the lane groups' active springs
+    lane_goal: np.ndarray
+    g_live: np.ndarray  # (G, NL) bool: lane still stepping in this call
+    g_unst: np.ndarray  # (G, NL) bool: lane's contact phase found the substep unstable
+    g_src: np.ndarray  # (G, NL) world a lane reads (a dead lane repeats a live world)
+    g_plane: np.ndarray  # (G,) bool: the group's plane columns hold a contact term
 
 
 def _offsets(counts: Sequence[int]) -> np.ndarray:
@@ -128,9 +150,10 @@ def pack(models: Sequence[WorldModel]) -> Topology:
     dyn_pts, aspr, rig_cells, act_springs, act_count, touched = [], [], [], [], [], []
     obj_robot, obj_static, surf_cells, gx, gy, oh, ow, luts = [], [], [], [], [], [], [], []
     obj_box = []
+    lane_a, lane_b, xtra, dyn_fixed, keys, lane_rows = [], [], [], [], [], []
     corners, sides, surface, ends, rc, cstatic = [], [], [], [], [], []
     n_pt = n_sp = n_cell = 0
-    counts = {k: [] for k in ("pt", "dyn", "aspr", "rig", "act", "obj", "touch")}
+    counts = {k: [] for k in ("pt", "dyn", "aspr", "rig", "act", "obj", "touch", "xtra")}
     surf_counts, lut_counts, pair_caps, dyn_surf, dsurf_counts = [], [], [], [], []
     for m in models:
         P, S = m.n_points, m.n_springs
@@ -142,6 +165,24 @@ def pack(models: Sequence[WorldModel]) -> Topology:
         rigid = np.flatnonzero(m.cell_material == K.RIGID)
         dyn[m.cell_corners[rigid].ravel()] = True
         spring_dyn = dyn[a] | dyn[b]
+        dyn_idx, act_idx = np.flatnonzero(dyn), np.flatnonzero(spring_dyn)
+        row = -np.ones(P, dtype=np.int64)
+        row[dyn_idx] = np.arange(dyn_idx.size)
+        tips = np.concatenate([a[act_idx], b[act_idx]])
+        extra = np.unique(tips[row[tips] < 0])
+        row[extra] = dyn_idx.size + np.arange(extra.size)
+        lane_a.append(row[a[act_idx]])
+        lane_b.append(row[b[act_idx]])
+        xtra.append(extra + n_pt)
+        dyn_fixed.append(m.fixed[dyn_idx])
+        keys.append(
+            b"|".join(
+                np.ascontiguousarray(x).tobytes()
+                for x in (dyn_idx, a[act_idx], b[act_idx], m.stiffness[act_idx], extra)
+            )
+            + m.fixed[dyn_idx].tobytes()
+        )
+        lane_rows.append(dyn_idx.size + extra.size)
         fixed.append(m.fixed)
         spr_a.append(a + n_pt)
         spr_b.append(b + n_pt)
@@ -205,6 +246,7 @@ def pack(models: Sequence[WorldModel]) -> Topology:
             ("act", m.n_actuators),
             ("obj", len(m.objects)),
             ("touch", int(np.count_nonzero(n_drive))),
+            ("xtra", extra.size),
         ):
             counts[k].append(v)
         n_pt += P
@@ -218,6 +260,14 @@ def pack(models: Sequence[WorldModel]) -> Topology:
         )
 
     aspr_L0 = np.ascontiguousarray(cat(rest0, np.float64)[cat(aspr, np.int64)])
+    groups = _step_groups(keys)
+    g_w = -np.ones((len(groups), NL), dtype=np.int64)
+    for g, ws in enumerate(groups):
+        g_w[g, : len(ws)] = ws
+    g_n = np.array([len(ws) for ws in groups], dtype=np.int64)
+    g_lanes = g_n >= LANES_MIN
+    rows = np.array([lane_rows[ws[0]] for ws in groups], dtype=np.int64)
+    n_act = np.array([counts["aspr"][ws[0]] for ws in groups], dtype=np.int64)
     return Topology(
         fixed=cat(fixed, bool),
         spr_a=cat(spr_a, np.int64),
@@ -262,7 +312,31 @@ def pack(models: Sequence[WorldModel]) -> Topology:
         aspr_L0=aspr_L0,
         aspr_q=_sure_inside(aspr_L0, K.STRETCH_LO, K.STRETCH_HI),
         spr_rq=_sure_inside(cat(rest0, np.float64), K.RIGID_LO, K.RIGID_HI),
+        aspr_la=cat(lane_a, np.int64),
+        aspr_lb=cat(lane_b, np.int64),
+        dyn_fixed=cat(dyn_fixed, bool),
+        w_xtra=_offsets(counts["xtra"]),
+        xtra=cat(xtra, np.int64),
+        g_w=g_w,
+        g_n=g_n,
+        g_lanes=g_lanes,
+        g_ls=_offsets(np.where(g_lanes, rows * NC, 0)),
+        g_lr=_offsets(np.where(g_lanes, n_act * NL, 0)),
     )
+
+
+def _step_groups(keys: Sequence[bytes]) -> list[list[int]]:
+    """Worlds with the same RK4 topology in groups of up to ``NL`` (at least ``LANES_MIN``),
+    every other world alone; ordered by first world."""
+    same: dict[bytes, list[int]] = {}
+    for w, key in enumerate(keys):
+        same.setdefault(key, []).append(w)
+    groups = []
+    for ws in same.values():
+        for i in range(0, len(ws), NL):
+            chunk = ws[i : i + NL]
+            groups.extend([chunk] if len(chunk) >= LANES_MIN else [[w] for w in chunk])
+    return sorted(groups)
 
 
 def _sure_inside(L0: np.ndarray, lo: float, hi: float) -> np.ndarray:
@@ -297,6 +371,10 @@ def new_state(models: Sequence[WorldModel], topo: Topology) -> State:
     def z(*shape):
         return np.zeros(shape, dtype=np.float64)
 
+    G = topo.g_n.shape[0]
+    lanes = z(int(topo.g_ls[-1]))
+    lanes.reshape(-1, NCOL, NL)[:, PL : PL + 2] = -0.0  # no plane contact (voxelsim._lanes)
+
     return State(
         pos=pos.copy(),
         vel=z(P, 2),
@@ -330,4 +408,11 @@ def new_state(models: Sequence[WorldModel], topo: Topology) -> State:
         cert_moved=np.zeros(len(models)),
         cert_margin=np.full(len(models), CERT_MARGIN),
         prof=np.zeros((len(models), len(PHASES)), dtype=np.uint64),
+        lanes=lanes,
+        lane_rest=z(int(topo.g_lr[-1])),
+        lane_goal=z(int(topo.g_lr[-1])),
+        g_live=np.zeros((G, NL), dtype=bool),
+        g_unst=np.zeros((G, NL), dtype=bool),
+        g_src=np.zeros((G, NL), dtype=np.int64),
+        g_plane=np.zeros(G, dtype=bool),
     )

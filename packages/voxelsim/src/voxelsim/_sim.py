@@ -10,6 +10,7 @@ from numpy.typing import ArrayLike
 
 from voxelsim import _kernels
 from voxelsim._build import WorldModel, WorldObject, build_world
+from voxelsim._jit import slp
 from voxelsim._pack import new_state, pack
 
 _WHICH = ("current", "previous", "initial")
@@ -189,5 +190,6 @@ def _entry_point(dispatcher, args: tuple) -> Callable:
     arguments of exactly these types.
     """
     sig = tuple(numba.typeof(a) for a in args)
-    dispatcher.compile(sig)
+    with slp():
+        dispatcher.compile(sig)
     return dispatcher.get_overload(sig)

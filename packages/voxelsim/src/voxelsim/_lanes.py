@@ -1,0 +1,238 @@
+"""RK4 over lanes of worlds: up to four worlds of one topology, the world index innermost.
+
+The four envs of a body share points, springs and stiffnesses, so their stage state can sit
+side by side (``NL`` = 4 doubles, one AVX register) and every spring's square root and
+division is one packed instruction for all four worlds. Each lane's arithmetic is the
+operation-for-operation arithmetic of ``_kernels._rk4`` (IEEE packed operations round like
+scalar ones), so a world's numbers do not depend on whether it was stepped in a lane group.
+
+Layout: one flat float64 buffer per group, ``NCOL`` columns of ``NL`` lanes per row; rows are
+the world's dynamic points in ``dyn_pts`` order, then the fixed ends of its active springs
+that are not dynamic (their positions never change). Indices are ``row * NC + col * NL +
+lane``: with the row stride a compile-time constant, LLVM can tell the columns of a row
+apart, which it needs to pack the four lanes (its SLP vectoriser; see ``_jit.slp``).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from voxelsim import constants as K
+from voxelsim._jit import jit
+
+NL = 4  # lanes (worlds) per group
+NCOL = 18
+NC = NCOL * NL  # floats per row
+# columns (each x then y): stage x and v, spring force, RK4 increments of x and v, the
+# substep's starting x and v, collision force, plane force terms of the stage
+XS, VS, F, IX, IV, X0, V0, C, PL = 0, 2, 4, 6, 8, 10, 12, 14, 16
+
+
+@jit
+def _ix(row, col, lane):
+    """Flat index of ``(row, col, lane)`` (unsigned: no negative-index wraparound)."""
+    return np.uint64(row * NC + col * NL + lane)
+
+
+@jit
+def lanes_begin(LS, LR, LG, src, n_dyn, rest, goal, aspr, w_aspr, xtra, w_xtra, pos):
+    """Start an env step: rest and goal lengths of each lane's world, fixed spring ends.
+
+    ``src[l]`` is the world of lane ``l`` (a dead lane repeats a live world; it is computed
+    and never stored). Rest lengths go back with :func:`lanes_store_rest`.
+    """
+    for lane in range(NL):
+        w = src[lane]
+        s0 = w_aspr[w]
+        for i in range(w_aspr[w + 1] - s0):
+            LR[np.uint64(i * NL + lane)] = rest[s0 + i]
+            LG[np.uint64(i * NL + lane)] = goal[np.uint64(aspr[s0 + i])]
+        x0 = w_xtra[w]
+        for k in range(w_xtra[w + 1] - x0):
+            q = np.uint64(xtra[x0 + k])
+            LS[_ix(n_dyn + k, XS, lane)] = pos[q, 0]
+            LS[_ix(n_dyn + k, XS + 1, lane)] = pos[q, 1]
+
+
+@jit
+def lanes_store_rest(LR, rest, s0, s1, lane):
+    """Write lane ``lane``'s rest lengths back to its world's ``rest[s0:s1]``."""
+    for i in range(s1 - s0):
+        rest[s0 + i] = LR[np.uint64(i * NL + lane)]
+
+
+@jit
+def _springs(sa, sb, sk, LR, LG, LS, relax):
+    """Spring forces of spec 3.2 for four lanes; stage 1 (``relax``) relaxes the rest
+    lengths first, with the same square root (as ``_kernels._relax_spring_forces``).
+
+    All loads of a spring come before its stores, so the four lanes pack into vectors.
+    """
+    for i in range(sa.shape[0]):
+        a, b, k = sa[i], sb[i], sk[i]
+        dx0 = LS[_ix(a, XS, 0)] - LS[_ix(b, XS, 0)]
+        dx1 = LS[_ix(a, XS, 1)] - LS[_ix(b, XS, 1)]
+        dx2 = LS[_ix(a, XS, 2)] - LS[_ix(b, XS, 2)]
+        dx3 = LS[_ix(a, XS, 3)] - LS[_ix(b, XS, 3)]
+        dy0 = LS[_ix(a, XS + 1, 0)] - LS[_ix(b, XS + 1, 0)]
+        dy1 = LS[_ix(a, XS + 1, 1)] - LS[_ix(b, XS + 1, 1)]
+        dy2 = LS[_ix(a, XS + 1, 2)] - LS[_ix(b, XS + 1, 2)]
+        dy3 = LS[_ix(a, XS + 1, 3)] - LS[_ix(b, XS + 1, 3)]
+        d0 = math.sqrt(dx0 * dx0 + dy0 * dy0)
+        d1 = math.sqrt(dx1 * dx1 + dy1 * dy1)
+        d2 = math.sqrt(dx2 * dx2 + dy2 * dy2)
+        d3 = math.sqrt(dx3 * dx3 + dy3 * dy3)
+        r = np.uint64(i * NL)
+        if relax:
+            r0 = d0 + K.RELAX * (LG[r] - d0)
+            r1 = d1 + K.RELAX * (LG[r + 1] - d1)
+            r2 = d2 + K.RELAX * (LG[r + 2] - d2)
+            r3 = d3 + K.RELAX * (LG[r + 3] - d3)
+            LR[r], LR[r + 1], LR[r + 2], LR[r + 3] = r0, r1, r2, r3
+        else:
+            r0, r1, r2, r3 = LR[r], LR[r + 1], LR[r + 2], LR[r + 3]
+        f0 = (d0 - r0) * k / d0
+        f1 = (d1 - r1) * k / d1
+        f2 = (d2 - r2) * k / d2
+        f3 = (d3 - r3) * k / d3
+        LS[_ix(a, F, 0)] -= f0 * dx0
+        LS[_ix(a, F, 1)] -= f1 * dx1
+        LS[_ix(a, F, 2)] -= f2 * dx2
+        LS[_ix(a, F, 3)] -= f3 * dx3
+        LS[_ix(a, F + 1, 0)] -= f0 * dy0
+        LS[_ix(a, F + 1, 1)] -= f1 * dy1
+        LS[_ix(a, F + 1, 2)] -= f2 * dy2
+        LS[_ix(a, F + 1, 3)] -= f3 * dy3
+        LS[_ix(b, F, 0)] += f0 * dx0
+        LS[_ix(b, F, 1)] += f1 * dx1
+        LS[_ix(b, F, 2)] += f2 * dx2
+        LS[_ix(b, F, 3)] += f3 * dx3
+        LS[_ix(b, F + 1, 0)] += f0 * dy0
+        LS[_ix(b, F + 1, 1)] += f1 * dy1
+        LS[_ix(b, F + 1, 2)] += f2 * dy2
+        LS[_ix(b, F + 1, 3)] += f3 * dy3
+
+
+@jit
+def _acceleration(LS, p, lane):
+    """F(x, v) / m of a point at its stage state (as in ``_kernels._rk4``); clears the
+    spring force. Out of contact with the y < 0 plane its terms are -0.0, which added to
+    any number leaves it unchanged, bit for bit."""
+    fx = LS[_ix(p, F, lane)] + (-K.DRAG) * LS[_ix(p, VS, lane)]
+    fy = LS[_ix(p, F + 1, lane)] + (-K.DRAG) * LS[_ix(p, VS + 1, lane)]
+    fy = fy - K.GRAVITY * K.MASS
+    fx = fx + LS[_ix(p, C, lane)]
+    fy = fy + LS[_ix(p, C + 1, lane)]
+    fx = fx + LS[_ix(p, PL, lane)]
+    fy = fy + LS[_ix(p, PL + 1, lane)]
+    LS[_ix(p, F, lane)] = 0.0
+    LS[_ix(p, F + 1, lane)] = 0.0
+    return fx / K.MASS, fy / K.MASS
+
+
+@jit
+def _plane_terms(LS, n_dyn):
+    """The y < 0 plane's force terms at the stage state (spec 3.3), -0.0 out of contact."""
+    for p in range(n_dyn):
+        for lane in range(NL):
+            y = LS[_ix(p, XS + 1, lane)]
+            if y < 0.0:
+                N = -K.K_PLANE * y
+                v = LS[_ix(p, VS, lane)]
+                LS[_ix(p, PL, lane)] = -K.PLANE_FRICTION * N * math.tanh(K.PLANE_TANH * N * v)
+                LS[_ix(p, PL + 1, lane)] = N
+            else:
+                LS[_ix(p, PL, lane)] = -0.0
+                LS[_ix(p, PL + 1, lane)] = -0.0
+
+
+@jit
+def _points(LS, n_dyn, stage):
+    """Point pass of RK4 stages 1-3: increments and the next stage state; returns how many
+    points of the next stage are below y = 0.
+
+    Stage 1's ``IX = kx`` is ``IX + 1.0 * kx`` with IX = -0.0 (set by :func:`rk4`), and
+    ``kx / 2`` is ``kx * 0.5``: exact rewrites that let one loop serve three stages.
+    """
+    dt = K.DT
+    m = 1.0 if stage == 0 else 2.0
+    h = 0.5 if stage < 2 else 1.0
+    below = 0
+    for p in range(n_dyn):
+        for lane in range(NL):
+            ax, ay = _acceleration(LS, p, lane)
+            kx, ky = dt * LS[_ix(p, VS, lane)], dt * LS[_ix(p, VS + 1, lane)]
+            kvx, kvy = dt * ax, dt * ay
+            LS[_ix(p, IX, lane)] = LS[_ix(p, IX, lane)] + m * kx
+            LS[_ix(p, IX + 1, lane)] = LS[_ix(p, IX + 1, lane)] + m * ky
+            LS[_ix(p, IV, lane)] = LS[_ix(p, IV, lane)] + m * kvx
+            LS[_ix(p, IV + 1, lane)] = LS[_ix(p, IV + 1, lane)] + m * kvy
+            y = LS[_ix(p, X0 + 1, lane)] + ky * h
+            LS[_ix(p, XS, lane)] = LS[_ix(p, X0, lane)] + kx * h
+            LS[_ix(p, XS + 1, lane)] = y
+            LS[_ix(p, VS, lane)] = LS[_ix(p, V0, lane)] + kvx * h
+            LS[_ix(p, VS + 1, lane)] = LS[_ix(p, V0 + 1, lane)] + kvy * h
+            below += y < 0.0
+    return below
+
+
+@jit
+def _last_points(LS, n_dyn):
+    """Point pass of RK4 stage 4: the final increments ``(k1 + 2 k2 + 2 k3 + k4) / 6``."""
+    dt = K.DT
+    for p in range(n_dyn):
+        for lane in range(NL):
+            ax, ay = _acceleration(LS, p, lane)
+            kx, ky = dt * LS[_ix(p, VS, lane)], dt * LS[_ix(p, VS + 1, lane)]
+            kvx, kvy = dt * ax, dt * ay
+            LS[_ix(p, IX, lane)] = (LS[_ix(p, IX, lane)] + kx) / 6
+            LS[_ix(p, IX + 1, lane)] = (LS[_ix(p, IX + 1, lane)] + ky) / 6
+            LS[_ix(p, IV, lane)] = (LS[_ix(p, IV, lane)] + kvx) / 6
+            LS[_ix(p, IV + 1, lane)] = (LS[_ix(p, IV + 1, lane)] + kvy) / 6
+
+
+@jit
+def rk4(LS, LR, LG, sp, dyn_pts, d0, dfixed, live, pos, vel, coll, planed):
+    """One substep's relaxation and RK4 (spec 3.2 steps 2-3) for the lanes of a group.
+
+    ``sp = (a, b, k)`` of the active springs with lane rows as ends; ``d0[l]`` is the offset
+    of lane l's world in ``dyn_pts``; only ``live`` lanes' free points are written back.
+    ``planed``: the plane columns hold terms of a point in contact (else all are -0.0);
+    returns the same for the next call.
+    """
+    n_dyn = dfixed.shape[0]
+    below = 0
+    for j in range(n_dyn):
+        for lane in range(NL):
+            q = np.uint64(dyn_pts[d0[lane] + j])
+            for k in range(2):
+                x, v = pos[q, k], vel[q, k]
+                LS[_ix(j, X0 + k, lane)] = x
+                LS[_ix(j, XS + k, lane)] = x
+                LS[_ix(j, V0 + k, lane)] = v
+                LS[_ix(j, VS + k, lane)] = v
+                LS[_ix(j, C + k, lane)] = coll[q, k]
+                LS[_ix(j, IX + k, lane)] = -0.0
+                LS[_ix(j, IV + k, lane)] = -0.0
+            below += pos[q, 1] < 0.0
+    for stage in range(4):
+        if below or planed:
+            _plane_terms(LS, n_dyn)
+            planed = below > 0
+        _springs(sp[0], sp[1], sp[2], LR, LG, LS, stage == 0)
+        if stage < 3:
+            below = _points(LS, n_dyn, stage)
+        else:
+            _last_points(LS, n_dyn)
+    for j in range(n_dyn):
+        if dfixed[j]:
+            continue
+        for lane in range(NL):
+            if live[lane]:
+                q = np.uint64(dyn_pts[d0[lane] + j])
+                for k in range(2):
+                    pos[q, k] = LS[_ix(j, X0 + k, lane)] + LS[_ix(j, IX + k, lane)]
+                    vel[q, k] = LS[_ix(j, V0 + k, lane)] + LS[_ix(j, IV + k, lane)]
+    return planed
