@@ -22,7 +22,7 @@ import numpy as np
 
 from voxelsim import constants as K
 from voxelsim._jit import PROFILE, cycle_counter, jit, jit_inline, jit_parallel
-from voxelsim._lanes import NL, lanes_begin, lanes_store_rest, rk4
+from voxelsim._lanes import NL, lanes_begin, lanes_store, rk4
 
 PAIR_MARGIN = 0.04  # Verlet-list margin (simulator units) of the dynamic broad phase
 _SIDES_AT = np.array([[0, 3], [0, 1], [2, 3], [2, 1]], dtype=np.int64)  # TL, TR, BL, BR
@@ -919,7 +919,20 @@ def _step_lanes(topo, st, g, actions, active, unstable):
     pos, vel, coll, fixed, delta = st.pos, st.vel, st.coll, topo.fixed, st.delta
     rest, w_aspr, dyn_pts = st.rest, topo.w_aspr, topo.dyn_pts
     lanes_begin(
-        LS, LR, LG, src, n_dyn, rest, st.goal, topo.aspr, w_aspr, topo.xtra, topo.w_xtra, pos
+        LS,
+        LR,
+        LG,
+        src,
+        d0,
+        dyn_pts,
+        n_dyn,
+        rest,
+        st.goal,
+        topo.aspr,
+        w_aspr,
+        topo.xtra,
+        topo.w_xtra,
+        (pos, vel),
     )
     cx, ox, lx, vx = _bind(topo, st)
     w_pt, dyn_surf, w_dsurf, list_ok = topo.w_pt, topo.dyn_surf, topo.w_dsurf, st.list_ok
@@ -936,7 +949,7 @@ def _step_lanes(topo, st, g, actions, active, unstable):
                 _build_pairs(topo, st, w)
             t = _lap(prof, w, _LIST, t)
             unst[lane], t = _contacts(cx, ox, lx, w, prof, t)
-        planed = rk4(LS, LR, LG, lsp, dyn_pts, d0, dfixed, live, pos, vel, coll, planed)
+        planed = rk4(LS, LR, LG, lsp, dyn_pts, d0, dfixed, live, pos, coll, planed)
         t = _share(prof, ws, live, n_live, _RK4, t)
         for lane in range(NL):
             if not live[lane]:
@@ -950,14 +963,18 @@ def _step_lanes(topo, st, g, actions, active, unstable):
                 unstable[w] = True
                 live[lane] = False
                 n_live -= 1
-                lanes_store_rest(LR, rest, w_aspr[w], w_aspr[w + 1], lane)
+                lanes_store(
+                    LS, LR, rest, w_aspr[w], w_aspr[w + 1], vel, dyn_pts, d0[lane], n_dyn, lane
+                )
         if n_live == 0:
             break
     st.g_plane[g] = planed
     for lane in range(NL):
         if live[lane]:
             w = ws[lane]
-            lanes_store_rest(LR, rest, w_aspr[w], w_aspr[w + 1], lane)
+            lanes_store(
+                LS, LR, rest, w_aspr[w], w_aspr[w + 1], vel, dyn_pts, d0[lane], n_dyn, lane
+            )
             _snapshot(topo, st, w)
     _share(prof, ws, live, n_live, _STEP, t)
 

@@ -37,13 +37,20 @@ def _ix(row, col, lane):
 
 
 @jit
-def lanes_begin(LS, LR, LG, src, n_dyn, rest, goal, aspr, w_aspr, xtra, w_xtra, pos):
-    """Start an env step: rest and goal lengths of each lane's world, fixed spring ends.
+def lanes_begin(LS, LR, LG, src, d0, dyn_pts, n_dyn, rest, goal, aspr, w_aspr, xtra, w_xtra, pv):
+    """Start an env step: velocities, rest and goal lengths of each lane's world, and the
+    positions of its fixed spring ends.
 
     ``src[l]`` is the world of lane ``l`` (a dead lane repeats a live world; it is computed
-    and never stored). Rest lengths go back with :func:`lanes_store_rest`.
+    and never stored). Within a step the velocities live in the lanes (nothing else reads
+    them before the step ends); they and the rest lengths go back with :func:`lanes_store`.
     """
+    pos, vel = pv
     for lane in range(NL):
+        for j in range(n_dyn):
+            q = np.uint64(dyn_pts[d0[lane] + j])
+            LS[_ix(j, V0, lane)] = vel[q, 0]
+            LS[_ix(j, V0 + 1, lane)] = vel[q, 1]
         w = src[lane]
         s0 = w_aspr[w]
         for i in range(w_aspr[w + 1] - s0):
@@ -57,10 +64,15 @@ def lanes_begin(LS, LR, LG, src, n_dyn, rest, goal, aspr, w_aspr, xtra, w_xtra, 
 
 
 @jit
-def lanes_store_rest(LR, rest, s0, s1, lane):
-    """Write lane ``lane``'s rest lengths back to its world's ``rest[s0:s1]``."""
+def lanes_store(LS, LR, rest, s0, s1, vel, dyn_pts, d0, n_dyn, lane):
+    """Write lane ``lane``'s rest lengths and velocities back to its world (``rest[s0:s1]``,
+    dynamic points from ``dyn_pts[d0]``)."""
     for i in range(s1 - s0):
         rest[s0 + i] = LR[np.uint64(i * NL + lane)]
+    for j in range(n_dyn):
+        q = np.uint64(dyn_pts[d0 + j])
+        vel[q, 0] = LS[_ix(j, V0, lane)]
+        vel[q, 1] = LS[_ix(j, V0 + 1, lane)]
 
 
 @jit
@@ -194,11 +206,12 @@ def _last_points(LS, n_dyn):
 
 
 @jit
-def rk4(LS, LR, LG, sp, dyn_pts, d0, dfixed, live, pos, vel, coll, planed):
+def rk4(LS, LR, LG, sp, dyn_pts, d0, dfixed, live, pos, coll, planed):
     """One substep's relaxation and RK4 (spec 3.2 steps 2-3) for the lanes of a group.
 
     ``sp = (a, b, k)`` of the active springs with lane rows as ends; ``d0[l]`` is the offset
-    of lane l's world in ``dyn_pts``; only ``live`` lanes' free points are written back.
+    of lane l's world in ``dyn_pts``; only ``live`` lanes' free points are written back to
+    ``pos`` (the velocities stay in the lanes, see :func:`lanes_begin`).
     ``planed``: the plane columns hold terms of a point in contact (else all are -0.0);
     returns the same for the next call.
     """
@@ -208,11 +221,10 @@ def rk4(LS, LR, LG, sp, dyn_pts, d0, dfixed, live, pos, vel, coll, planed):
         for lane in range(NL):
             q = np.uint64(dyn_pts[d0[lane] + j])
             for k in range(2):
-                x, v = pos[q, k], vel[q, k]
+                x = pos[q, k]
                 LS[_ix(j, X0 + k, lane)] = x
                 LS[_ix(j, XS + k, lane)] = x
-                LS[_ix(j, V0 + k, lane)] = v
-                LS[_ix(j, VS + k, lane)] = v
+                LS[_ix(j, VS + k, lane)] = LS[_ix(j, V0 + k, lane)]
                 LS[_ix(j, C + k, lane)] = coll[q, k]
                 LS[_ix(j, IX + k, lane)] = -0.0
                 LS[_ix(j, IV + k, lane)] = -0.0
@@ -230,9 +242,11 @@ def rk4(LS, LR, LG, sp, dyn_pts, d0, dfixed, live, pos, vel, coll, planed):
         if dfixed[j]:
             continue
         for lane in range(NL):
+            for k in range(2):
+                LS[_ix(j, V0 + k, lane)] = LS[_ix(j, V0 + k, lane)] + LS[_ix(j, IV + k, lane)]
+        for lane in range(NL):
             if live[lane]:
                 q = np.uint64(dyn_pts[d0[lane] + j])
                 for k in range(2):
                     pos[q, k] = LS[_ix(j, X0 + k, lane)] + LS[_ix(j, IX + k, lane)]
-                    vel[q, k] = LS[_ix(j, V0 + k, lane)] + LS[_ix(j, IV + k, lane)]
     return planed
