@@ -3,7 +3,8 @@
 The benchmark body is the one EvoGym 2.0.0 was timed with (shared/evogym-ref/README.md) and
 actions are uniform in [0.6, 1.6] from numpy.random.default_rng(12345). Worlds that become
 unstable are reset, as an env would. Prints steps/s for B = 1, 25 and 100 worlds stepped
-together, with 1 and 2 numba threads, next to EvoGym's single-thread figures measured on this
+together (copies of one body: lane groups of four), with 1 and 2 numba threads, the 100 worlds
+also stepped one by one (``lanes=False``), next to EvoGym's single-thread figures measured on this
 machine, plus numba compile/cache-load time (sim_breakdown.py splits a substep into its parts).
 
 Run: python benchmarks/sim_throughput.py [--steps 1000] [--tasks Carrier-v0 ...]
@@ -26,14 +27,16 @@ BENCH_BODY = np.array(
 EVOGYM = {"Walker-v0": 631, "Carrier-v0": 565, "Pusher-v0": 573, "BridgeWalker-v0": 326}
 
 
-def throughput(task: str, n_worlds: int, steps: int, threads: int, repeats: int) -> float:
+def throughput(
+    task: str, n_worlds: int, steps: int, threads: int, repeats: int, lanes: bool = True
+) -> float:
     """Env steps per second (all worlds together): best of ``repeats`` runs of ``steps``.
 
     The best run is reported because this VM's other tenants make single runs vary by up to
     2x; the best is the figure least disturbed by them.
     """
     numba.set_num_threads(threads)
-    sim = vs.Simulator([vs.worlds.TASK_WORLDS[task](BENCH_BODY)] * n_worlds)
+    sim = vs.Simulator([vs.worlds.TASK_WORLDS[task](BENCH_BODY)] * n_worlds, lanes=lanes)
     rng = np.random.default_rng(12345)
     acts = rng.uniform(0.6, 1.6, (steps + 20, n_worlds, sim.max_actuators))
     for a in acts[:20]:  # warm-up
@@ -62,15 +65,18 @@ def main() -> None:
         f"voxelsim {vs.__version__}, numba {numba.__version__}; first step (compile or cache "
         f"load) {time.perf_counter() - t0:.1f} s; {numba.config.NUMBA_NUM_THREADS} threads max"
     )
-    cols = [(1, 1), (25, 1), (100, 1), (25, 2), (100, 2)]
-    head = "".join(f"{f'B={b} t={t}':>13}" for b, t in cols)
+    # (worlds, threads, lane groups): the worlds are copies of one body, so they step in lane
+    # groups of four; the "alone" column steps the same 100 worlds one by one
+    cols = [(1, 1, True), (25, 1, True), (100, 1, True), (100, 1, False), (25, 2, True)]
+    cols += [(100, 2, True)]
+    head = "".join(f"{f'B={b} t={t}' + ('' if ln else ' alone'):>19}" for b, t, ln in cols)
     print(f"\nenv steps/s per core{'':<3}{'EvoGym':>8}{head}   best x EvoGym")
     for task in args.tasks:
         row, ratios = [], []
-        for b, t in cols:
+        for b, t, lanes in cols:
             steps = max(args.steps // max(1, b // 5), 40)
-            per_core = throughput(task, b, steps, t, args.repeats) / t
-            row.append(f"{per_core:>13,.0f}")
+            per_core = throughput(task, b, steps, t, args.repeats, lanes) / t
+            row.append(f"{per_core:>19,.0f}")
             ratios.append(per_core / EVOGYM[task])
         print(f"{task:<23}{EVOGYM[task]:>8}{''.join(row)}   {max(ratios):>6.1f}x")
     numba.set_num_threads(numba.config.NUMBA_NUM_THREADS)

@@ -63,6 +63,9 @@ def test_identical_worlds_are_grouped_in_lanes_and_pairs_are_not() -> None:
     assert LANES_MIN == 3
     assert groups == [(0, 1, 2, 3), (4, 5, 8), (6,), (7,)]
     assert topo.g_lanes.tolist() == [True, True, False, False]
+    alone = vs.Simulator([carrier(body)] * 4, lanes=False)._topo
+    assert alone.g_n.tolist() == [1, 1, 1, 1]
+    assert not alone.g_lanes.any()
 
 
 @pytest.mark.parametrize("kind", KINDS)

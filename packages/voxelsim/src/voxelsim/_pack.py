@@ -144,8 +144,8 @@ def _offsets(counts: Sequence[int]) -> np.ndarray:
     return np.concatenate([[0], np.cumsum(counts)]).astype(np.int64)
 
 
-def pack(models: Sequence[WorldModel]) -> Topology:
-    """Concatenate ``models`` into one :class:`Topology`."""
+def pack(models: Sequence[WorldModel], lanes: bool = True) -> Topology:
+    """Concatenate ``models`` into one :class:`Topology` (``lanes``: form lane groups)."""
     fixed, spr_a, spr_b, rest0, stiff = [], [], [], [], []
     dyn_pts, aspr, rig_cells, act_springs, act_count, touched = [], [], [], [], [], []
     obj_robot, obj_static, surf_cells, gx, gy, oh, ow, luts = [], [], [], [], [], [], [], []
@@ -260,7 +260,7 @@ def pack(models: Sequence[WorldModel]) -> Topology:
         )
 
     aspr_L0 = np.ascontiguousarray(cat(rest0, np.float64)[cat(aspr, np.int64)])
-    groups = _step_groups(keys)
+    groups = _step_groups(keys) if lanes else [[w] for w in range(len(models))]
     g_w = -np.ones((len(groups), NL), dtype=np.int64)
     for g, ws in enumerate(groups):
         g_w[g, : len(ws)] = ws

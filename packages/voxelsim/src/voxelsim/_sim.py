@@ -21,17 +21,22 @@ class Simulator:
 
     Args:
         worlds: Each entry is a :class:`WorldModel` or a sequence of :class:`WorldObject`.
+        lanes: Step worlds of identical topology (the envs of one body) in lane groups of up
+            to four, whose RK4 runs in packed vector instructions. The numbers are the same
+            bit for bit either way; False is for comparisons.
 
     One :meth:`step` advances every world by one env step (30 RK4 substeps of 1e-4 s) in a
     single numba call; observations read snapshots (current, previous, initial step).
     """
 
-    def __init__(self, worlds: Sequence[WorldModel | Sequence[WorldObject]]) -> None:
+    def __init__(
+        self, worlds: Sequence[WorldModel | Sequence[WorldObject]], lanes: bool = True
+    ) -> None:
         models = [w if isinstance(w, WorldModel) else build_world(w) for w in worlds]
         if not models:
             raise ValueError("a Simulator needs at least one world")
         self.models: tuple[WorldModel, ...] = tuple(models)
-        self._topo = pack(models)
+        self._topo = pack(models, lanes)
         self._state = new_state(models, self._topo)
         self.n_actuators = np.array([m.n_actuators for m in models], dtype=np.int64)
         self._unstable = np.zeros(len(models), dtype=bool)
