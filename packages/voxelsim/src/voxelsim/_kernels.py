@@ -1,16 +1,20 @@
 """The numba kernels: one env step of many worlds (spec sections 3-5).
 
-Each world is stepped by scalar code in exactly the spec's operation order (no fastmath), so a
-world's arithmetic is the same whether it is stepped alone or in a batch; ``step_batch`` runs
-the worlds of a batch in a ``prange`` loop. Python never enters the per-substep path.
+Each world's arithmetic is exactly the spec's operation order (no fastmath), so its numbers are
+the same whether it is stepped alone, in a batch, or in a lane group: ``step_batch`` runs step
+groups in a ``prange`` loop, a lone world through ``_step_world`` and three or four worlds of
+one topology through ``_step_lanes``, whose RK4 runs in packed instructions across the worlds
+(``voxelsim._lanes``) while contacts and the projection run per world through the same phase
+helpers. Python never enters the per-substep path.
 
 Performance rules followed here: arrays are taken out of the batch tuples once per env step
 (reading a field of a large tuple inside a loop costs reference-count traffic on every
 iteration), and the helpers of the per-substep path take explicit arrays or small tuples of
-them (LLVM inlines the small ones; numba-level inlining made compiles take minutes). Indices
-read from index arrays are cast to ``np.uint64`` before they index: numba wraps negative
-signed indices, which costs four integer operations per access and spills registers in the
-point and spring loops.
+them (LLVM inlines the small ones; numba-level inlining made compiles take minutes, and is
+used only for the phases both step paths call once per substep). Indices read from index
+arrays are cast to ``np.uint64`` before they index: numba wraps negative signed indices,
+which costs four integer operations per access and spills registers in the point and spring
+loops.
 """
 
 from __future__ import annotations
