@@ -26,7 +26,7 @@ import numpy as np
 
 from voxelsim import constants as K
 from voxelsim._jit import PROFILE, cycle_counter, jit, jit_inline, jit_parallel
-from voxelsim._lanes import NL, lanes_begin, lanes_store, rk4
+from voxelsim._lanes import NL, lanes_begin, lanes_store, project, rk4
 
 PAIR_MARGIN = 0.04  # Verlet-list margin (simulator units) of the dynamic broad phase
 _SIDES_AT = np.array([[0, 3], [0, 1], [2, 3], [2, 1]], dtype=np.int64)  # TL, TR, BL, BR
@@ -803,14 +803,11 @@ def _contacts(cx, ox, lx, w, prof, t):
 
 
 @jit_inline
-def _settle(views, fixed, pos, delta, vx, w, prof, t):
-    """End a substep of world ``w``: edge-length projection (spec 3.4), true velocities
-    (3.5), motion tracking for the pair list and the certificates. Returns (True if a new
-    certificate epoch must start, t)."""
-    dyn, sp0, rigid = views[2], views[3], views[4]
+def _track(dyn, pos, vx, w, prof, t):
+    """End a substep of world ``w`` after its projection: true velocities (spec 3.5), motion
+    tracking for the pair list and the certificates. Returns (True if a new certificate
+    epoch must start, t)."""
     u, pos_last, ref_pos, cert_pos, list_ok, cert_margin, cert_moved = vx
-    _project(sp0, dyn, fixed, pos, delta, rigid)
-    t = _lap(prof, w, _PROJECT, t)
     moved, moved_c = 0.0, 0.0
     for i in range(dyn.shape[0]):
         p = np.uint64(dyn[i])
@@ -863,8 +860,10 @@ def _step_world(topo, st, w, action):
         # 2-4. rest-length relaxation with RK4, then the edge-length projection
         _rk4(sp, relax, (dyn, coll), fixed, (pos, vel), stage)
         t = _lap(prof, w, _RK4, t)
+        _project(views[3], dyn, fixed, pos, delta, views[4])
+        t = _lap(prof, w, _PROJECT, t)
         # 5. true velocities; track motion for the pair list and the certificates
-        renew, t = _settle(views, fixed, pos, delta, vx, w, prof, t)
+        renew, t = _track(dyn, pos, vx, w, prof, t)
         if renew:
             _new_epoch(topo, st, w)
         t = _lap(prof, w, _VEL, t)
@@ -920,8 +919,19 @@ def _step_lanes(topo, st, g, actions, active, unstable):
     dfixed = topo.dyn_fixed[topo.w_dyn[w0] : topo.w_dyn[w0 + 1]]
     s0, s1 = topo.w_aspr[w0], topo.w_aspr[w0 + 1]
     lsp = (topo.aspr_la[s0:s1], topo.aspr_lb[s0:s1], topo.aspr_k[s0:s1])
-    pos, vel, coll, fixed, delta = st.pos, st.vel, st.coll, topo.fixed, st.delta
-    rest, w_aspr, dyn_pts = st.rest, topo.w_aspr, topo.dyn_pts
+    r0, r1 = 4 * topo.w_rig[w0], 4 * topo.w_rig[w0 + 1]
+    proj = (
+        lsp[0],
+        lsp[1],
+        topo.aspr_L0[s0:s1],
+        topo.aspr_q[s0:s1],
+        topo.rig_la[r0:r1],
+        topo.rig_lb[r0:r1],
+        topo.rig_L0[r0:r1],
+        topo.rig_q[r0:r1],
+    )
+    pos, vel, coll = st.pos, st.vel, st.coll
+    rest, w_aspr, dyn_pts, w_dyn = st.rest, topo.w_aspr, topo.dyn_pts, topo.w_dyn
     lanes_begin(
         LS,
         LR,
@@ -940,7 +950,7 @@ def _step_lanes(topo, st, g, actions, active, unstable):
     )
     cx, ox, lx, vx = _bind(topo, st)
     w_pt, dyn_surf, w_dsurf, list_ok = topo.w_pt, topo.dyn_surf, topo.w_dsurf, st.list_ok
-    planed = st.g_plane[g]
+    planed, in_lanes = st.g_plane[g], topo.g_lproj[g]
     t = _share(prof, ws, live, n_live, _STEP, t)
     for _ in range(K.SUBSTEPS):
         for lane in range(NL):
@@ -953,13 +963,21 @@ def _step_lanes(topo, st, g, actions, active, unstable):
                 _build_pairs(topo, st, w)
             t = _lap(prof, w, _LIST, t)
             unst[lane], t = _contacts(cx, ox, lx, w, prof, t)
-        planed = rk4(LS, LR, LG, lsp, dyn_pts, d0, dfixed, live, pos, coll, planed)
+        planed = rk4(LS, LR, LG, lsp, dyn_pts, d0, dfixed, live, pos, coll, planed, in_lanes)
         t = _share(prof, ws, live, n_live, _RK4, t)
+        if in_lanes:
+            project(LS, proj, dyn_pts, d0, dfixed, live, pos)
+        else:  # a group too big for the L1 cache: projection per world
+            for lane in range(NL):
+                if live[lane]:
+                    v = _views(topo, st, ws[lane])
+                    _project(v[3], v[2], topo.fixed, pos, st.delta, v[4])
+        t = _share(prof, ws, live, n_live, _PROJECT, t)
         for lane in range(NL):
             if not live[lane]:
                 continue
             w = ws[lane]
-            renew, t = _settle(_views(topo, st, w), fixed, pos, delta, vx, w, prof, t)
+            renew, t = _track(dyn_pts[w_dyn[w] : w_dyn[w + 1]], pos, vx, w, prof, t)
             if renew:
                 _new_epoch(topo, st, w)
             t = _lap(prof, w, _VEL, t)

@@ -206,12 +206,98 @@ def _last_points(LS, n_dyn):
 
 
 @jit
-def rk4(LS, LR, LG, sp, dyn_pts, d0, dfixed, live, pos, coll, planed):
-    """One substep's relaxation and RK4 (spec 3.2 steps 2-3) for the lanes of a group.
+def _limit(LS, a, b, lane, L0, hi, lo):
+    """``_kernels._limit`` for one lane whose squared length fell outside the sure range."""
+    dx = LS[_ix(a, XS, lane)] - LS[_ix(b, XS, lane)]
+    dy = LS[_ix(a, XS + 1, lane)] - LS[_ix(b, XS + 1, lane)]
+    d = math.sqrt(dx * dx + dy * dy)
+    if d / L0 > hi:
+        f = (d - hi * L0) / (2 * d)
+    elif d / L0 < lo:
+        f = (d - lo * L0) / (2 * d)
+    else:
+        return 0.0, 0.0, False
+    return dx * f, dy * f, True
+
+
+@jit
+def _sure(LS, a, b, q0, q1):
+    """A bit per lane whose squared length ``a``-``b`` is surely within the projection's
+    bounds (``_pack._sure_inside``); 15 when all four are."""
+    m = 0
+    for lane in range(NL):
+        dx = LS[_ix(a, XS, lane)] - LS[_ix(b, XS, lane)]
+        dy = LS[_ix(a, XS + 1, lane)] - LS[_ix(b, XS + 1, lane)]
+        dd = dx * dx + dy * dy
+        m |= np.int64((q0 <= dd) & (dd <= q1)) << lane
+    return m
+
+
+@jit
+def _project(LS, proj, n_dyn, dfixed):
+    """Edge-length projection (spec 3.4, as ``_kernels._project``) on the lanes' XS columns:
+    pass A over the active springs, simultaneous, with the correction of each lane summed in
+    its IX columns (free after RK4); pass B over the rigid cells' sides, in order.
+
+    ``proj = (a, b, L0, q, ra, rb, rL0, rq)``. Lanes whose lengths are all surely in bounds
+    (the common case) cost one packed test per spring.
+    """
+    sa, sb, L0, qa, ra, rb, rL0, rq = proj
+    moved = 0  # a bit per lane that pass A corrected
+    for i in range(sa.shape[0]):
+        a, b = sa[i], sb[i]
+        sure = _sure(LS, a, b, qa[i, 0], qa[i, 1])
+        if sure == 15:
+            continue
+        for lane in range(NL):
+            if sure >> lane & 1:
+                continue
+            cx, cy, hit = _limit(LS, a, b, lane, L0[i], K.STRETCH_HI, K.STRETCH_LO)
+            if not hit:
+                continue
+            if moved == 0:  # the corrections start from zero, as _kernels' delta does
+                for j in range(n_dyn):
+                    for ln in range(NL):
+                        LS[_ix(j, IX, ln)] = 0.0
+                        LS[_ix(j, IX + 1, ln)] = 0.0
+            moved |= 1 << lane
+            if a < n_dyn and not dfixed[a]:  # rows past n_dyn are fixed
+                LS[_ix(a, IX, lane)] -= K.STRETCH_CORR * cx
+                LS[_ix(a, IX + 1, lane)] -= K.STRETCH_CORR * cy
+            if b < n_dyn and not dfixed[b]:
+                LS[_ix(b, IX, lane)] += K.STRETCH_CORR * cx
+                LS[_ix(b, IX + 1, lane)] += K.STRETCH_CORR * cy
+    if moved:
+        for lane in range(NL):
+            if moved >> lane & 1:
+                for j in range(n_dyn):
+                    for k in range(2):
+                        x = LS[_ix(j, XS + k, lane)] + LS[_ix(j, IX + k, lane)]
+                        LS[_ix(j, XS + k, lane)] = x
+    for i in range(ra.shape[0]):  # pass B (its ends are dynamic: rows < n_dyn)
+        a, b = ra[i], rb[i]
+        sure = _sure(LS, a, b, rq[i, 0], rq[i, 1])
+        if sure == 15:
+            continue
+        for lane in range(NL):
+            if sure >> lane & 1:
+                continue
+            cx, cy, hit = _limit(LS, a, b, lane, rL0[i], K.RIGID_HI, K.RIGID_LO)
+            if hit:
+                LS[_ix(a, XS, lane)] -= K.RIGID_CORR * cx
+                LS[_ix(a, XS + 1, lane)] -= K.RIGID_CORR * cy
+                LS[_ix(b, XS, lane)] += K.RIGID_CORR * cx
+                LS[_ix(b, XS + 1, lane)] += K.RIGID_CORR * cy
+
+
+@jit
+def rk4(LS, LR, LG, sp, dyn_pts, d0, dfixed, live, pos, coll, planed, in_lanes):
+    """One substep's relaxation and RK4 (spec 3.2 steps 2-3) for the lanes of a group. The
+    new positions go to the XS columns for :func:`project` if ``in_lanes``, else straight to
+    the ``live`` lanes' worlds; the velocities stay in the lanes (see :func:`lanes_begin`).
 
     ``sp = (a, b, k)`` of the active springs with lane rows as ends; ``d0[l]`` is the offset
-    of lane l's world in ``dyn_pts``; only ``live`` lanes' free points are written back to
-    ``pos`` (the velocities stay in the lanes, see :func:`lanes_begin`).
+    of lane l's world in ``dyn_pts``.
     ``planed``: the plane columns hold terms of a point in contact (else all are -0.0);
     returns the same for the next call.
     """
@@ -238,15 +324,36 @@ def rk4(LS, LR, LG, sp, dyn_pts, d0, dfixed, live, pos, coll, planed):
             below = _points(LS, n_dyn, stage)
         else:
             _last_points(LS, n_dyn)
+    for j in range(n_dyn):  # x + dx and v + dv for free points
+        free = not dfixed[j]
+        if free:
+            for lane in range(NL):
+                for k in range(2):
+                    v = LS[_ix(j, V0 + k, lane)] + LS[_ix(j, IV + k, lane)]
+                    LS[_ix(j, V0 + k, lane)] = v
+        if in_lanes:  # positions for the projection in the lanes (fixed points stay)
+            for lane in range(NL):
+                for k in range(2):
+                    x = LS[_ix(j, X0 + k, lane)]
+                    LS[_ix(j, XS + k, lane)] = x + LS[_ix(j, IX + k, lane)] if free else x
+        elif free:
+            for lane in range(NL):
+                if live[lane]:
+                    q = np.uint64(dyn_pts[d0[lane] + j])
+                    for k in range(2):
+                        pos[q, k] = LS[_ix(j, X0 + k, lane)] + LS[_ix(j, IX + k, lane)]
+    return planed
+
+
+@jit
+def project(LS, proj, dyn_pts, d0, dfixed, live, pos):
+    """The edge-length projection (spec 3.4) after :func:`rk4` in the lanes, then the
+    ``live`` lanes' positions written back to ``pos``; ``proj`` as in :func:`_project`."""
+    n_dyn = dfixed.shape[0]
+    _project(LS, proj, n_dyn, dfixed)
     for j in range(n_dyn):
-        if dfixed[j]:
-            continue
-        for lane in range(NL):
-            for k in range(2):
-                LS[_ix(j, V0 + k, lane)] = LS[_ix(j, V0 + k, lane)] + LS[_ix(j, IV + k, lane)]
         for lane in range(NL):
             if live[lane]:
                 q = np.uint64(dyn_pts[d0[lane] + j])
-                for k in range(2):
-                    pos[q, k] = LS[_ix(j, X0 + k, lane)] + LS[_ix(j, IX + k, lane)]
-    return planed
+                pos[q, 0] = LS[_ix(j, XS, lane)]
+                pos[q, 1] = LS[_ix(j, XS + 1, lane)]

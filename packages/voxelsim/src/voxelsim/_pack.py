@@ -24,6 +24,11 @@ CERT_MARGIN = 0.005  # motion (simulator units) a contact-free certificate cover
 # many share a topology: a group costs about what NL single worlds' RK4 would at half the rate,
 # so two worlds are cheaper stepped alone.
 LANES_MIN = 3
+# A lane group's projection runs in its lanes when the group's buffer fits the L1 data cache
+# (48 kB here; Walker, Carrier and Pusher groups take 19-37 kB: 1.02-1.08x); larger ones
+# (BridgeWalker, 130 kB) project world by world, which measured 3 % faster there (the lane
+# buffer's rows come from L2).
+LANE_PROJECT_BYTES = 40 * 1024
 # Phases of an env step timed by profiling builds (voxelsim._jit.PROFILE), in State.prof order.
 PHASES = (
     "clear forces",
@@ -87,6 +92,10 @@ class Topology(NamedTuple):
     aspr_la: np.ndarray  # lane rows (voxelsim._lanes) of the ends of the springs in ``aspr``
     aspr_lb: np.ndarray
     dyn_fixed: np.ndarray  # fixed flag of each entry of ``dyn_pts``
+    rig_la: np.ndarray  # projection pass B's sides (4 per entry of rig_cells): lane rows of
+    rig_lb: np.ndarray  # the ends, rest length and sure-inside bounds (offsets 4 * w_rig)
+    rig_L0: np.ndarray
+    rig_q: np.ndarray
     w_xtra: np.ndarray  # (B+1,) offsets into xtra
     xtra: np.ndarray  # non-dynamic ends of active springs (lane rows after the dynamic points)
     g_w: np.ndarray  # (G, NL) worlds of each step group, -1 past g_n
@@ -94,6 +103,7 @@ class Topology(NamedTuple):
     g_lanes: np.ndarray  # (G,) bool: stepped as lanes (else g_n = 1, stepped alone)
     g_ls: np.ndarray  # (G+1,) offsets into State.lanes
     g_lr: np.ndarray  # (G+1,) offsets into State.lane_rest and lane_goal
+    g_lproj: np.ndarray  # (G,) bool: the projection runs in the lanes (else per world)
 
 
 class State(NamedTuple):
@@ -151,6 +161,7 @@ def pack(models: Sequence[WorldModel], lanes: bool = True) -> Topology:
     obj_robot, obj_static, surf_cells, gx, gy, oh, ow, luts = [], [], [], [], [], [], [], []
     obj_box = []
     lane_a, lane_b, xtra, dyn_fixed, keys, lane_rows = [], [], [], [], [], []
+    rig_a, rig_b, rig_s_all = [], [], []
     corners, sides, surface, ends, rc, cstatic = [], [], [], [], [], []
     n_pt = n_sp = n_cell = 0
     counts = {k: [] for k in ("pt", "dyn", "aspr", "rig", "act", "obj", "touch", "xtra")}
@@ -173,14 +184,27 @@ def pack(models: Sequence[WorldModel], lanes: bool = True) -> Topology:
         row[extra] = dyn_idx.size + np.arange(extra.size)
         lane_a.append(row[a[act_idx]])
         lane_b.append(row[b[act_idx]])
+        rig_s = m.cell_sides[rigid].ravel()  # pass B's springs, cell by cell, side by side
+        rig_a.append(row[a[rig_s]])
+        rig_b.append(row[b[rig_s]])
+        rig_s_all.append(rig_s + n_sp)
         xtra.append(extra + n_pt)
         dyn_fixed.append(m.fixed[dyn_idx])
         keys.append(
-            b"|".join(
+            tuple(
                 np.ascontiguousarray(x).tobytes()
-                for x in (dyn_idx, a[act_idx], b[act_idx], m.stiffness[act_idx], extra)
+                for x in (
+                    dyn_idx,
+                    a[act_idx],
+                    b[act_idx],
+                    m.stiffness[act_idx],
+                    m.rest0[act_idx],
+                    extra,
+                    rig_s,
+                    m.rest0[rig_s],
+                    m.fixed[dyn_idx],
+                )
             )
-            + m.fixed[dyn_idx].tobytes()
         )
         lane_rows.append(dyn_idx.size + extra.size)
         fixed.append(m.fixed)
@@ -315,6 +339,12 @@ def pack(models: Sequence[WorldModel], lanes: bool = True) -> Topology:
         aspr_la=cat(lane_a, np.int64),
         aspr_lb=cat(lane_b, np.int64),
         dyn_fixed=cat(dyn_fixed, bool),
+        rig_la=cat(rig_a, np.int64),
+        rig_lb=cat(rig_b, np.int64),
+        rig_L0=np.ascontiguousarray(cat(rest0, np.float64)[cat(rig_s_all, np.int64)]),
+        rig_q=np.ascontiguousarray(
+            _sure_inside(cat(rest0, np.float64), K.RIGID_LO, K.RIGID_HI)[cat(rig_s_all, np.int64)]
+        ),
         w_xtra=_offsets(counts["xtra"]),
         xtra=cat(xtra, np.int64),
         g_w=g_w,
@@ -322,13 +352,14 @@ def pack(models: Sequence[WorldModel], lanes: bool = True) -> Topology:
         g_lanes=g_lanes,
         g_ls=_offsets(np.where(g_lanes, rows * NC, 0)),
         g_lr=_offsets(np.where(g_lanes, n_act * NL, 0)),
+        g_lproj=g_lanes & (rows * NC * 8 <= LANE_PROJECT_BYTES),
     )
 
 
-def _step_groups(keys: Sequence[bytes]) -> list[list[int]]:
+def _step_groups(keys: Sequence[tuple[bytes, ...]]) -> list[list[int]]:
     """Worlds with the same RK4 topology in groups of up to ``NL`` (at least ``LANES_MIN``),
     every other world alone; ordered by first world."""
-    same: dict[bytes, list[int]] = {}
+    same: dict[tuple[bytes, ...], list[int]] = {}
     for w, key in enumerate(keys):
         same.setdefault(key, []).append(w)
     groups = []
