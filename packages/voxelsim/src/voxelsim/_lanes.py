@@ -1,10 +1,12 @@
-"""RK4 over lanes of worlds: up to four worlds of one topology, the world index innermost.
+"""RK4 and the edge-length projection over lanes of worlds: up to four worlds of one topology,
+the world index innermost.
 
 The four envs of a body share points, springs and stiffnesses, so their stage state can sit
 side by side (``NL`` = 4 doubles, one AVX register) and every spring's square root and
 division is one packed instruction for all four worlds. Each lane's arithmetic is the
-operation-for-operation arithmetic of ``_kernels._rk4`` (IEEE packed operations round like
-scalar ones), so a world's numbers do not depend on whether it was stepped in a lane group.
+operation-for-operation arithmetic of ``_kernels._rk4`` and ``_kernels._project`` (IEEE
+packed operations round like scalar ones), so a world's numbers do not depend on whether it
+was stepped in a lane group.
 
 Layout: one flat float64 buffer per group, ``NCOL`` columns of ``NL`` lanes per row; rows are
 the world's dynamic points in ``dyn_pts`` order, then the fixed ends of its active springs
