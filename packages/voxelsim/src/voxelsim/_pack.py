@@ -283,7 +283,10 @@ def pack(models: Sequence[WorldModel], lanes: bool = True) -> Topology:
             np.concatenate(parts) if parts else np.zeros((0, *shape_tail), dtype)
         )
 
-    aspr_L0 = np.ascontiguousarray(cat(rest0, np.float64)[cat(aspr, np.int64)])
+    all_a, all_b, all_rest0 = cat(spr_a, np.int64), cat(spr_b, np.int64), cat(rest0, np.float64)
+    all_aspr, all_rig = cat(aspr, np.int64), cat(rig_s_all, np.int64)
+    aspr_L0 = np.ascontiguousarray(all_rest0[all_aspr])
+    spr_rq = _sure_inside(all_rest0, K.RIGID_LO, K.RIGID_HI)
     groups = _step_groups(keys) if lanes else [[w] for w in range(len(models))]
     g_w = -np.ones((len(groups), NL), dtype=np.int64)
     for g, ws in enumerate(groups):
@@ -294,14 +297,14 @@ def pack(models: Sequence[WorldModel], lanes: bool = True) -> Topology:
     n_act = np.array([counts["aspr"][ws[0]] for ws in groups], dtype=np.int64)
     return Topology(
         fixed=cat(fixed, bool),
-        spr_a=cat(spr_a, np.int64),
-        spr_b=cat(spr_b, np.int64),
-        rest0=cat(rest0, np.float64),
+        spr_a=all_a,
+        spr_b=all_b,
+        rest0=all_rest0,
         w_pt=_offsets(counts["pt"]),
         w_dyn=_offsets(counts["dyn"]),
         dyn_pts=cat(dyn_pts, np.int64),
         w_aspr=_offsets(counts["aspr"]),
-        aspr=cat(aspr, np.int64),
+        aspr=all_aspr,
         w_rig=_offsets(counts["rig"]),
         rig_cells=cat(rig_cells, np.int64),
         w_act=_offsets(counts["act"]),
@@ -330,21 +333,19 @@ def pack(models: Sequence[WorldModel], lanes: bool = True) -> Topology:
         w_pcap=_offsets(pair_caps),
         w_dsurf=_offsets(dsurf_counts),
         dyn_surf=cat(dyn_surf, np.int64),
-        aspr_a=np.ascontiguousarray(cat(spr_a, np.int64)[cat(aspr, np.int64)]),
-        aspr_b=np.ascontiguousarray(cat(spr_b, np.int64)[cat(aspr, np.int64)]),
-        aspr_k=np.ascontiguousarray(cat(stiff, np.float64)[cat(aspr, np.int64)]),
+        aspr_a=np.ascontiguousarray(all_a[all_aspr]),
+        aspr_b=np.ascontiguousarray(all_b[all_aspr]),
+        aspr_k=np.ascontiguousarray(cat(stiff, np.float64)[all_aspr]),
         aspr_L0=aspr_L0,
         aspr_q=_sure_inside(aspr_L0, K.STRETCH_LO, K.STRETCH_HI),
-        spr_rq=_sure_inside(cat(rest0, np.float64), K.RIGID_LO, K.RIGID_HI),
+        spr_rq=spr_rq,
         aspr_la=cat(lane_a, np.int64),
         aspr_lb=cat(lane_b, np.int64),
         dyn_fixed=cat(dyn_fixed, bool),
         rig_la=cat(rig_a, np.int64),
         rig_lb=cat(rig_b, np.int64),
-        rig_L0=np.ascontiguousarray(cat(rest0, np.float64)[cat(rig_s_all, np.int64)]),
-        rig_q=np.ascontiguousarray(
-            _sure_inside(cat(rest0, np.float64), K.RIGID_LO, K.RIGID_HI)[cat(rig_s_all, np.int64)]
-        ),
+        rig_L0=np.ascontiguousarray(all_rest0[all_rig]),
+        rig_q=np.ascontiguousarray(spr_rq[all_rig]),
         w_xtra=_offsets(counts["xtra"]),
         xtra=cat(xtra, np.int64),
         g_w=g_w,
