@@ -26,7 +26,7 @@ import numpy as np
 
 from voxelsim import constants as K
 from voxelsim._jit import PROFILE, cycle_counter, jit, jit_inline, jit_parallel
-from voxelsim._lanes import NL, lanes_begin, lanes_store, project, rk4
+from voxelsim._lanes import NL, lanes_begin, lanes_store, length_correction, project, rk4
 
 PAIR_MARGIN = 0.04  # Verlet-list margin (simulator units) of the dynamic broad phase
 _SIDES_AT = np.array([[0, 3], [0, 1], [2, 3], [2, 1]], dtype=np.int64)  # TL, TR, BL, BR
@@ -603,14 +603,7 @@ def _limit(pos, a, b, L0, hi, lo, q):
     dd = dx * dx + dy * dy
     if q[0] <= dd <= q[1]:
         return 0.0, 0.0, False
-    d = math.sqrt(dd)
-    if d / L0 > hi:
-        f = (d - hi * L0) / (2 * d)
-    elif d / L0 < lo:
-        f = (d - lo * L0) / (2 * d)
-    else:
-        return 0.0, 0.0, False
-    return dx * f, dy * f, True
+    return length_correction(dx, dy, dd, L0, hi, lo)
 
 
 @jit

@@ -208,11 +208,11 @@ def _last_points(LS, n_dyn):
 
 
 @jit
-def _limit(LS, a, b, lane, L0, hi, lo):
-    """``_kernels._limit`` for one lane whose squared length fell outside the sure range."""
-    dx = LS[_ix(a, XS, lane)] - LS[_ix(b, XS, lane)]
-    dy = LS[_ix(a, XS + 1, lane)] - LS[_ix(b, XS + 1, lane)]
-    d = math.sqrt(dx * dx + dy * dy)
+def length_correction(dx, dy, dd, L0, hi, lo):
+    """The projection test of spec 3.4 for a spring of extent ``(dx, dy)``, ``dd = dx^2 +
+    dy^2``, rest length ``L0`` and bounds ``hi``, ``lo``: its correction, or (0, 0, False).
+    Shared with ``_kernels._limit``."""
+    d = math.sqrt(dd)
     if d / L0 > hi:
         f = (d - hi * L0) / (2 * d)
     elif d / L0 < lo:
@@ -220,6 +220,14 @@ def _limit(LS, a, b, lane, L0, hi, lo):
     else:
         return 0.0, 0.0, False
     return dx * f, dy * f, True
+
+
+@jit
+def _limit(LS, a, b, lane, L0, hi, lo):
+    """``_kernels._limit`` for one lane whose squared length fell outside the sure range."""
+    dx = LS[_ix(a, XS, lane)] - LS[_ix(b, XS, lane)]
+    dy = LS[_ix(a, XS + 1, lane)] - LS[_ix(b, XS + 1, lane)]
+    return length_correction(dx, dy, dx * dx + dy * dy, L0, hi, lo)
 
 
 @jit
