@@ -15,8 +15,8 @@ from hypothesis import strategies as st
 from strategies import random_body, seeds
 
 import voxelsim as vs
-from voxelsim._kernels import _inside, _stays_outside
-from voxelsim._pack import _sure_inside
+from voxelsim._kernels import _clear_of_box, _inside, _listed_pairs, _stays_outside
+from voxelsim._pack import CERT_C, _sure_inside
 
 coord = st.floats(-0.3, 0.3, allow_nan=False)
 
@@ -66,23 +66,72 @@ def test_collinear_corner_is_never_certified():
     assert not _stays_outside(*p, *quad[0], *quad[3], x0, x1, y0, y1, 1e-6)
 
 
+@settings(max_examples=300)
+@given(
+    corners=st.lists(st.tuples(coord, coord), min_size=4, max_size=4),
+    t=st.floats(-3.0, 3.0),
+    off=st.floats(-0.01, 0.01),
+    D=st.floats(1e-4, 0.02),
+    seed=st.integers(0, 2**32 - 1),
+)
+def test_an_open_corner_can_only_pass_through_c_zero(corners, t, off, D, seed):
+    """A corner clear of the box but not ``_c_apart`` (near the line through TL and BR: the far
+    corner of a diagonal neighbour) is certified with an exact ``c == 0`` check left open:
+    under every allowed motion, ``_inside`` must equal that check."""
+    quad = np.array(corners) + np.array([[0, 0.1], [0.1, 0.1], [0, 0], [0.1, 0]])  # TL TR BL BR
+    tl, br = quad[0], quad[3]
+    p = tl + t * (br - tl) + np.array([off, -off])  # on or near the diagonal's line
+    x0, x1, y0, y1 = _box(quad)
+    if not _clear_of_box(p[0], p[1], x0, x1, y0, y1, D):
+        return
+    rng = np.random.default_rng(seed)
+    for v in [*(VERTICES * D), *rng.uniform(-D, D, (20, 6))]:
+        q = quad + np.vstack([v[2:4], rng.uniform(-D, D, (2, 2)), v[4:6]])
+        pp = p + v[:2]
+        (tlx, tly), (brx, bry) = q[0] - pp, q[3] - pp
+        c_zero = brx * tly - bry * tlx == 0.0
+        assert _inside(pp[0], pp[1], *q[0], *q[1], *q[2], *q[3], *_box(q)) == c_zero
+
+
+def test_a_collinear_open_corner_sends_its_pair_to_the_narrow_phase():
+    """The collector checks a certificate's open corners with ``_inside``'s own arithmetic:
+    off the line the pair is skipped, exactly on it the pair loses its certificate and goes to
+    the narrow phase."""
+    pos = np.array([[0.1, 0.1], [0.2, 0.0], [0.0, 0.2], [0.0, 0.25]])  # TL, BR, on, off the line
+    boxes = np.array([[0.0, 1.0, 0.0, 1.0]] * 2)  # the two cells overlap
+    pairs, pair_count = np.array([[0, 1], [0, 1]]), np.zeros(2, dtype=np.int64)
+    cert_c = np.zeros((2, CERT_C, 3), dtype=np.int64)
+    cert_c[0, 0], cert_c[1, 0] = (3, 0, 1), (2, 0, 1)
+    cert, cert_nc = np.array([7, 7]), np.array([1, 1])
+    buf = np.zeros((4, 3), dtype=np.int64)
+    n, count, resume = _listed_pairs(
+        boxes, buf, 0, pairs, pair_count, cert, 7, 0, 2, (pos, cert_c, cert_nc)
+    )
+    assert (n, count, resume) == (1, 0, -1)
+    assert buf[0].tolist() == [0, 1, 1]
+    assert cert.tolist() == [7, -1]
+
+
 @settings(max_examples=4)
 @given(seed=seeds, margin=st.sampled_from([0.0, 0.002, 0.02]))
 def test_certificate_margin_never_changes_a_result(seed, margin):
     """Any margin is exact (0 makes nearly every epoch one substep long): trajectories equal
-    the default margin's bit for bit, and certificates are in use."""
+    the default margin's bit for bit, and certificates, some with open corners, are in use."""
     worlds = [vs.worlds.TASK_WORLDS[t](random_body(seed)) for t in sorted(vs.worlds.TASK_WORLDS)]
     normal, other = vs.Simulator(worlds), vs.Simulator(worlds)
     other._state.cert_margin[:] = margin
     acts = np.random.default_rng(seed).uniform(0.6, 1.6, (40, len(worlds), normal.max_actuators))
-    used = 0
+    used = open_ = 0
     for a in acts:
         verdicts = [sim.step(a) for sim in (normal, other)]
         np.testing.assert_array_equal(verdicts[0], verdicts[1])
         for sim in (normal, other):
             sim.reset(verdicts[0])
         used += int((normal._state.cert > 0).sum())  # certified in some epoch
+        st_ = normal._state
+        open_ += int(((st_.cert == st_.cert_epoch.max()) & (st_.cert_nc > 0)).sum())
     assert used > 0
+    assert open_ > 0  # BridgeWalker's deck has diagonal neighbours: open corners in use
     for w in range(len(worlds)):
         np.testing.assert_array_equal(other.positions(w), normal.positions(w))
         np.testing.assert_array_equal(other.velocities(w), normal.velocities(w))

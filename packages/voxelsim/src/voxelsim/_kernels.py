@@ -115,22 +115,41 @@ def _inside(px, py, tlx, tly, trx, try_, blx, bly, brx, bry, x0, x1, y0, y1):
 
 
 @jit
-def _stays_outside(px, py, tlx, tly, brx, bry, x0, x1, y0, y1, D):
-    """``_inside`` stays False while no point moves more than ``D`` in either coordinate.
-
-    Sufficient conditions: the point is more than ``2 D`` outside the cell's box (the box
-    edges and the point each move at most ``D``), and ``c = cross(BR - p, TL - p)`` stays
-    away from 0 (the quirk of ``_inside``): moving the three points by at most ``D`` changes
-    ``BR - p`` and ``TL - p`` by at most ``2 D`` per coordinate, hence ``c`` by at most
-    ``2 D (|u|_1 + |v|_1) + 8 D^2``. The slack covers the rounding of ``c`` (~1e-17 here).
-    """
+def _clear_of_box(px, py, x0, x1, y0, y1, D):
+    """The point stays outside the cell's box while no point moves more than ``D`` in either
+    coordinate: it is more than ``2 D`` outside it (the box edges and the point each move at
+    most ``D``)."""
     m = 2.0 * D
-    if x0 - m <= px <= x1 + m and y0 - m <= py <= y1 + m:
-        return False
+    return not (x0 - m <= px <= x1 + m and y0 - m <= py <= y1 + m)
+
+
+@jit
+def _c_apart(px, py, tlx, tly, brx, bry, D):
+    """``c = cross(BR - p, TL - p)`` (the quirk of ``_inside``) stays away from 0 while no
+    point moves more than ``D``: moving the three points changes ``BR - p`` and ``TL - p`` by
+    at most ``2 D`` per coordinate, hence ``c`` by at most ``2 D (|u|_1 + |v|_1) + 8 D^2``.
+    The slack covers the rounding of ``c`` (~1e-17 here)."""
+    m = 2.0 * D
     ux, uy, vx, vy = brx - px, bry - py, tlx - px, tly - py
     c = ux * vy - uy * vx
     bound = m * (abs(ux) + abs(uy) + abs(vx) + abs(vy)) + 2.0 * m * m
     return abs(c) > bound + 1e-12
+
+
+@jit
+def _stays_outside(px, py, tlx, tly, brx, bry, x0, x1, y0, y1, D):
+    """``_inside`` stays False while no point moves more than ``D`` in either coordinate
+    (``_clear_of_box`` and ``_c_apart``)."""
+    return _clear_of_box(px, py, x0, x1, y0, y1, D) and _c_apart(px, py, tlx, tly, brx, bry, D)
+
+
+@jit
+def _collinear(pos, p, tl, br):
+    """``_inside``'s first test on its own: ``c == 0`` exactly, the same operations."""
+    p, tl, br = np.uint64(p), np.uint64(tl), np.uint64(br)
+    px, py = pos[p, 0], pos[p, 1]
+    tlx, tly, brx, bry = pos[tl, 0] - px, pos[tl, 1] - py, pos[br, 0] - px, pos[br, 1] - py
+    return brx * tly - bry * tlx == 0.0
 
 
 @jit
@@ -158,17 +177,23 @@ def _narrow(cx, w, buf, n, epoch, D):
     The broad phase only collects the overlapping pairs, in canonical order; this one loop
     applies the contact response to all of them (the body of resolve is written inline: a
     call per pair with the arrays it needs costs more than the test itself).
-    ``cx = (pos, u, coll, boxes, corners, surface, ends, mirror, free, stamps, cert)``;
+    ``cx = (pos, u, coll, boxes, corners, surface, ends, mirror, free, stamps, cert, cert_c,
+    cert_nc)``;
     the collectors never pass a pair of two cells that cannot move.
 
     A listed pair none of whose corner tests can pass while no point moves more than ``D``
     from where it is now (``_stays_outside``) gets a certificate for the current ``epoch``,
     with its mirror: the listed-pair collector leaves it out until the epoch ends, which
-    changes no number.
+    changes no number. A corner that stays clear of the other cell's box but lies near the
+    line through its TL and BR corners (``_c_apart`` fails: diagonal neighbours, whose far
+    corners sit on that line) can only pass through ``c == 0``; a few such corners (up to
+    ``cert_c.shape[1]``)
+    go with the certificate (``cert_c``: point, TL, BR), and the collector checks just those.
     """
-    pos, u, coll, boxes, corners, surface, ends, mirror, free, stamps, cert = cx
+    pos, u, coll, boxes, corners, surface, ends, mirror, free, stamps, cert = cx[:11]
+    cert_c, cert_nc = cx[11], cx[12]
     stamp = stamps[w]
-    contact, skip, sure = False, False, False
+    contact, skip, sure, nc = False, False, False, 0
     for j in range(2 * n):
         li = buf[j // 2, 2]  # candidate-list index of the pair, -1 if not listed
         a, b = np.uint64(buf[j // 2, 0]), np.uint64(buf[j // 2, 1])
@@ -178,7 +203,7 @@ def _narrow(cx, w, buf, n, epoch, D):
             # (b, a) makes none either, and skipping it changes no number.
             contact = False
             skip = li >= 0 and 0 <= mirror[li] < li and free[mirror[li]] == stamp
-            sure = li >= 0
+            sure, nc = li >= 0, 0
         if skip:
             continue
         main, ref = (a, b) if j % 2 == 0 else (b, a)
@@ -193,7 +218,16 @@ def _narrow(cx, w, buf, n, epoch, D):
                 continue
             px, py = pos[p, 0], pos[p, 1]
             if not _inside(px, py, tlx, tly, trx, try_, blx, bly, brx, bry, x0, x1, y0, y1):
-                sure = sure and _stays_outside(px, py, tlx, tly, brx, bry, x0, x1, y0, y1, D)
+                if not sure:
+                    continue
+                if not _clear_of_box(px, py, x0, x1, y0, y1, D):
+                    sure = False
+                elif not _c_apart(px, py, tlx, tly, brx, bry, D):
+                    if nc == cert_c.shape[1]:
+                        sure = False
+                    else:
+                        cert_c[li, nc, 0], cert_c[li, nc, 1], cert_c[li, nc, 2] = p, r0, r3
+                        nc += 1
                 continue
             sure = False
             best = -1
@@ -254,9 +288,13 @@ def _narrow(cx, w, buf, n, epoch, D):
         if j % 2 == 1 and li >= 0 and not contact:
             free[li] = stamp
             if sure:
-                cert[li] = epoch
-                if mirror[li] >= 0:
-                    cert[mirror[li]] = epoch
+                cert[li], cert_nc[li] = epoch, nc
+                m = mirror[li]
+                if m >= 0:  # its corner tests are the same ones
+                    cert[m], cert_nc[m] = epoch, nc
+                    for i in range(nc):
+                        for k in range(3):
+                            cert_c[m, i, k] = cert_c[li, i, k]
 
 
 @jit
@@ -451,18 +489,27 @@ def _brute_pairs(boxes, static, buf, n, ox, rc, oi, oj, start):
 
 
 @jit
-def _listed_pairs(boxes, buf, n, pairs, pair_count, cert, epoch, lo, hi):
+def _listed_pairs(boxes, buf, n, pairs, pair_count, cert, epoch, lo, hi, pc):
     """The overlapping pairs among candidate-list entries ``lo:hi``; returns (n, count, resume).
 
     Here the resume index is the list index itself. Pairs certified contact-free in this
-    epoch only count for the instability check.
+    epoch only count for the instability check, once the corners their certificate left open
+    (``pc = (pos, cert_c, cert_nc)``, see ``_narrow``) are off the line ``c == 0``; a pair
+    with such a corner on it loses its certificate and goes to the narrow phase.
     """
+    pos, cert_c, cert_nc = pc
     cap = buf.shape[0]
     count = 0
     for k in range(lo, hi):
         sure = cert[k] == epoch
-        if sure and pair_count[k] == 0:
-            continue
+        if sure:
+            for i in range(cert_nc[k]):
+                if _collinear(pos, cert_c[k, i, 0], cert_c[k, i, 1], cert_c[k, i, 2]):
+                    sure = False
+            if not sure:
+                cert[k] = -1
+            elif pair_count[k] == 0:
+                continue
         a, b = pairs[k, 0], pairs[k, 1]
         if _overlap(boxes, a, b):  # the list holds no pair of two cells that cannot move
             if sure:
@@ -700,6 +747,8 @@ def _bind(topo, st):
         st.pair_free,
         st.stamp,
         st.cert,
+        st.cert_c,
+        st.cert_nc,
     )
     ox = (
         topo.obj_surf,
@@ -757,6 +806,7 @@ def _contacts(cx, ox, lx, w, prof, t):
     obj_static, obj_robot, obj_surf, narrow, w_obj, w_pcap = lx[7:13]
     cert_epoch, cert_margin, cert_moved, overflows = lx[13:]
     buf = narrow[w]
+    pc = (cx[0], cx[11], cx[12])
     o0, o1, base = w_obj[w], w_obj[w + 1], w_pcap[w]
     # certificates made now must hold until no point has moved more than the margin
     epoch, D = cert_epoch[w], cert_margin[w] + cert_moved[w]
@@ -784,7 +834,7 @@ def _contacts(cx, ox, lx, w, prof, t):
                     n, c, resume = _brute_pairs(boxes, static, buf, n, ox, rc, oi, oj, resume)
                 else:
                     n, c, resume = _listed_pairs(
-                        boxes, buf, n, pairs, pair_count, cert, epoch, resume, hi
+                        boxes, buf, n, pairs, pair_count, cert, epoch, resume, hi, pc
                     )
                 count += c
             seg += 1

@@ -20,6 +20,7 @@ from voxelsim._lanes import NC, NCOL, NL, PL
 
 NARROW_BUFFER = 512  # pairs collected before the narrow phase runs (it flushes when full)
 CERT_MARGIN = 0.005  # motion (simulator units) a contact-free certificate covers (_kernels)
+CERT_C = 4  # corners a certificate may leave to an exact c == 0 check (_kernels._narrow)
 # Identical worlds are stepped in lane groups of up to NL (voxelsim._lanes) when at least this
 # many share a topology: a group costs about what NL single worlds' RK4 would at half the rate,
 # so two worlds are cheaper stepped alone.
@@ -136,6 +137,8 @@ class State(NamedTuple):
     pair_free: np.ndarray  # (cap,) stamp of the substep in which the pair made no contact
     stamp: np.ndarray  # (B,) substep counter for pair_free
     cert: np.ndarray  # (cap,) epoch in which the listed pair was proven contact-free, or -1
+    cert_c: np.ndarray  # (cap, CERT_C, 3) corners left to a c == 0 check: point, TL, BR
+    cert_nc: np.ndarray  # (cap,) how many
     cert_epoch: np.ndarray  # (B,) current certificate epoch
     cert_pos: np.ndarray  # (P, 2) positions at the start of the epoch
     cert_moved: np.ndarray  # (B,) largest coordinate change of a point since cert_pos
@@ -435,6 +438,8 @@ def new_state(models: Sequence[WorldModel], topo: Topology) -> State:
         pair_free=np.full(int(topo.w_pcap[-1]), -1, dtype=np.int64),
         stamp=np.zeros(len(models), dtype=np.int64),
         cert=np.full(int(topo.w_pcap[-1]), -1, dtype=np.int64),
+        cert_c=np.zeros((int(topo.w_pcap[-1]), CERT_C, 3), dtype=np.int64),
+        cert_nc=np.zeros(int(topo.w_pcap[-1]), dtype=np.int64),
         cert_epoch=np.zeros(len(models), dtype=np.int64),
         cert_pos=pos.copy(),
         cert_moved=np.zeros(len(models)),

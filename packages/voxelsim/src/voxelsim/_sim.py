@@ -194,6 +194,8 @@ def _entry_point(dispatcher, args: tuple) -> Callable:
     arrays of a batch (a third of a small world's per-step overhead); the caller must pass
     arguments of exactly these types.
     """
+    if not isinstance(dispatcher, numba.core.registry.CPUDispatcher):
+        return dispatcher  # NUMBA_DISABLE_JIT=1: the plain Python function (for debugging)
     sig = tuple(numba.typeof(a) for a in args)
     with slp():
         dispatcher.compile(sig)
