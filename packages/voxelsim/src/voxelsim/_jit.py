@@ -22,7 +22,11 @@ from numba.extending import intrinsic
 PROFILE = os.environ.get("VOXELSIM_PROFILE", "") == "1"
 
 JIT = {"cache": not PROFILE, "nogil": True, "fastmath": False, "error_model": "numpy"}
-jit = numba.njit(**JIT)
+# The kernels below the entry points never allocate and never return an array, so they run
+# without numba's reference counting (``_nrt=False``): with it, every array a call takes from
+# a tuple gets an atomic incref and decref (~30 in ``_kernels._static_pairs``: 190 ns of a
+# 30 ns call). Only ``jit_parallel`` entry points (and what they inline) count references.
+jit = numba.njit(_nrt=False, **JIT)
 jit_parallel = numba.njit(parallel=True, **JIT)
 # numba-level inlining, for the phases of a substep that both step paths call once per
 # substep: a call boundary passes every array of their tuples as separate arguments

@@ -948,7 +948,7 @@ def _step_lanes(topo, st, g, actions, active, unstable):
             first = lane if first < 0 else first
     if n_live == 0:
         return
-    d0 = np.empty(NL, dtype=np.int64)
+    d0 = st.g_d0[g]
     for lane in range(NL):
         src[lane] = ws[lane] if live[lane] else ws[first]
         d0[lane] = topo.w_dyn[src[lane]]

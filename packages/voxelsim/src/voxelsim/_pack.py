@@ -150,6 +150,7 @@ class State(NamedTuple):
     g_live: np.ndarray  # (G, NL) bool: lane still stepping in this call
     g_unst: np.ndarray  # (G, NL) bool: lane's contact phase found the substep unstable
     g_src: np.ndarray  # (G, NL) world a lane reads (a dead lane repeats a live world)
+    g_d0: np.ndarray  # (G, NL) where its dynamic points start in dyn_pts
     g_plane: np.ndarray  # (G,) bool: the group's plane columns hold a contact term
 
 
@@ -451,5 +452,6 @@ def new_state(models: Sequence[WorldModel], topo: Topology) -> State:
         g_live=np.zeros((G, NL), dtype=bool),
         g_unst=np.zeros((G, NL), dtype=bool),
         g_src=np.zeros((G, NL), dtype=np.int64),
+        g_d0=np.zeros((G, NL), dtype=np.int64),
         g_plane=np.zeros(G, dtype=bool),
     )
