@@ -8,6 +8,7 @@ from strategies import actions, random_body, seeds
 
 import voxelsim as vs
 from voxelsim import constants as K
+from voxelsim._kernels import PAIR_MARGIN, SWEEP_MIN, _build_pairs
 
 TASKS = sorted(vs.worlds.TASK_WORLDS)
 
@@ -207,3 +208,51 @@ def test_self_pairs_are_linked_to_their_mirror_exactly(seed):
                     assert st.pair_mirror[i] == expected
                     checked += expected >= 0
     assert checked > 0
+
+
+def _quadratic_pair_list(topo, boxes, w):
+    """The candidate list by its definition: every pair of surface cells of two objects (not
+    both static, not both unmovable) whose boxes are within the margin, in canonical order."""
+    m = PAIR_MARGIN
+    pairs = []
+    surf, static = topo.surf_cells, topo.cell_static
+    for oi in range(topo.w_obj[w], topo.w_obj[w + 1]):
+        for oj in range(oi, topo.w_obj[w + 1]):
+            if topo.obj_static[oi] or topo.obj_static[oj]:
+                continue
+            for a in surf[topo.obj_surf[oi] : topo.obj_surf[oi + 1]]:
+                for b in surf[topo.obj_surf[oj] : topo.obj_surf[oj + 1]]:
+                    A, B = boxes[a], boxes[b]
+                    far = A[1] + m < B[0] or B[1] + m < A[0] or A[3] + m < B[2] or B[3] + m < A[2]
+                    if a != b and not (static[a] and static[b]) and not far:
+                        pairs.append((int(a), int(b)))
+    return pairs
+
+
+@settings(max_examples=10)
+@given(seed=seeds, spread=st.sampled_from([0.0, 0.02, 0.3]), nan=st.booleans())
+def test_swept_list_rebuild_lists_exactly_the_pairs_of_the_definition(seed, spread, nan):
+    """Rebuilds of objects with many surface cells (BridgeWalker's terrain) sweep over cells
+    ordered by x; the list must be the quadratic rule's, for boxes moved and stretched at
+    random (boxes up to 0.4 wide) and with a non-finite box (which falls back to the rule)."""
+    sim = vs.Simulator(
+        [vs.worlds.bridge_walker(random_body(seed)), vs.worlds.walker(random_body(seed))]
+    )
+    topo, st_ = sim._topo, sim._state
+    assert (np.diff(topo.obj_surf) > SWEEP_MIN).any()
+    rng = np.random.default_rng(seed)
+    for _ in range(3):  # several rebuilds: the x order carries over from the last one
+        boxes = st_.boxes
+        boxes[:, :2] += rng.uniform(-spread, spread, (boxes.shape[0], 1))
+        boxes[:, 1] += rng.uniform(0, spread / 3, boxes.shape[0])
+        boxes[:, 2:] += rng.uniform(-spread, spread, (boxes.shape[0], 1))
+        if nan:
+            boxes[rng.integers(boxes.shape[0]), rng.integers(2)] = np.nan
+        for w in range(sim.n_worlds):
+            _build_pairs(topo, st_, w)
+            base = int(topo.w_pcap[w])
+            listed = [
+                tuple(int(v) for v in p) for p in st_.pairs[base : base + st_.pair_seg[w, -1]]
+            ]
+            assert not st_.overflow[w]
+            assert listed == _quadratic_pair_list(topo, boxes, w)

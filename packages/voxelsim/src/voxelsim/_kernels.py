@@ -29,6 +29,7 @@ from voxelsim._jit import PROFILE, cycle_counter, jit, jit_inline, jit_parallel
 from voxelsim._lanes import NL, lanes_begin, lanes_store, length_correction, project, rk4
 
 PAIR_MARGIN = 0.04  # Verlet-list margin (simulator units) of the dynamic broad phase
+SWEEP_MIN = 32  # surface cells of an object above which list rebuilds sweep (_build_pairs)
 _SIDES_AT = np.array([[0, 3], [0, 1], [2, 3], [2, 1]], dtype=np.int64)  # TL, TR, BL, BR
 # State.prof columns (voxelsim._pack.PHASES)
 _CLEAR, _BOXES, _LIST, _BROAD, _NARROW, _RK4, _PROJECT, _VEL, _STEP = range(9)
@@ -401,6 +402,75 @@ def _find_pair(pairs, lo, hi, a, b):
 
 
 @jit
+def _put_pair(pairs, pair_count, mirror, rc, i, a, b, robot_self):
+    """List entry ``i`` := pair (a, b), counted for the instability check if it is a robot's
+    self pair of cells that are not neighbours."""
+    pairs[i, 0], pairs[i, 1] = a, b
+    far = abs(rc[a, 0] - rc[b, 0]) > 1 or abs(rc[a, 1] - rc[b, 1]) > 1
+    pair_count[i] = robot_self and far
+    mirror[i] = -1
+
+
+@jit
+def _sweep_order(boxes, surf_cells, j0, j1, order, keys):
+    """Order the surface cells ``j0:j1`` of an object by the left edge of their boxes.
+
+    ``order[j0:j1]`` holds offsets into ``surf_cells[j0:j1]`` from the last rebuild and is
+    insertion-sorted (cells move little between rebuilds, so this is near linear); ``keys``
+    gets the sorted left edges. Returns the widest box, or -1.0 if an x is not finite.
+    """
+    widest = 0.0
+    for i in range(j0, j1):
+        c = surf_cells[j0 + order[i]]
+        x0, x1 = boxes[c, 0], boxes[c, 1]
+        if not (math.isfinite(x0) and math.isfinite(x1)):
+            return -1.0
+        keys[i] = x0
+        widest = max(widest, x1 - x0)
+    for i in range(j0 + 1, j1):
+        key, o = keys[i], order[i]
+        j = i - 1
+        while j >= j0 and keys[j] > key:
+            keys[j + 1], order[j + 1] = keys[j], order[j]
+            j -= 1
+        keys[j + 1], order[j + 1] = key, o
+    return widest
+
+
+@jit
+def _swept(boxes, static, surf_cells, a, j0, j1, order, keys, widest, cand):
+    """Offsets (into ``surf_cells[j0:j1]``, ascending) of the cells whose boxes are within
+    ``PAIR_MARGIN`` of cell ``a``'s, found among those whose left edges lie in the one window
+    that can hold them (``_sweep_order``); written to ``cand[j0:]``, returns how many.
+
+    The window's lower end is loosened by 1e-9 against rounding; ``_near`` decides."""
+    x0 = boxes[np.uint64(a), 0] - PAIR_MARGIN - widest - 1e-9
+    x1 = boxes[np.uint64(a), 1] + PAIR_MARGIN
+    lo, hi = j0, j1
+    while lo < hi:  # first left edge >= x0
+        mid = (lo + hi) // 2
+        if keys[mid] < x0:
+            lo = mid + 1
+        else:
+            hi = mid
+    n = 0
+    for i in range(lo, j1):
+        if keys[i] > x1:
+            break
+        b = surf_cells[j0 + order[i]]
+        if a == b or (static[a] and static[b]) or not _near(boxes, a, b, PAIR_MARGIN):
+            continue
+        o = order[i]
+        j = j0 + n - 1
+        while j >= j0 and cand[j] > o:  # insertion: keep the offsets ascending
+            cand[j + 1] = cand[j]
+            j -= 1
+        cand[j + 1] = o
+        n += 1
+    return n
+
+
+@jit
 def _build_pairs(topo, st, w):
     """Rebuild world ``w``'s candidate list of dynamic cell pairs (a Verlet list).
 
@@ -408,11 +478,15 @@ def _build_pairs(topo, st, w):
     pairs in load order, then row-major cells of the first object, then of the second); until
     some dynamic point has moved by more than half the margin, every pair whose boxes overlap
     is in the list, so the list visits exactly the pairs the brute-force loop would, in order.
+    For an object with more than ``SWEEP_MIN`` surface cells the second cell comes from a
+    sweep over its cells ordered by x (``_swept``: the same pairs, without the quadratic
+    loop); with a non-finite x anywhere, every pair is tested.
     """
     base, cap = topo.w_pcap[w], topo.w_pcap[w + 1] - topo.w_pcap[w]
     o0, o1 = topo.w_obj[w], topo.w_obj[w + 1]
     surf_cells, obj_surf, boxes, rc = topo.surf_cells, topo.obj_surf, st.boxes, topo.cell_rc
-    pairs, pair_count, static = st.pairs, st.pair_count, topo.cell_static
+    pairs, pair_count, static, mirror = st.pairs, st.pair_count, topo.cell_static, st.pair_mirror
+    order, keys, cand = st.sweep_order, st.sweep_keys, st.sweep_cand
     k, seg = 0, 0
     for oi in range(o0, o1):
         for oj in range(oi, o1):
@@ -422,18 +496,33 @@ def _build_pairs(topo, st, w):
                 continue
             robot_self = oi == oj and topo.obj_robot[oi]
             k0 = k
+            j0, j1 = obj_surf[oj], obj_surf[oj + 1]
+            widest = -1.0
+            if j1 - j0 > SWEEP_MIN:
+                widest = _sweep_order(boxes, surf_cells, j0, j1, order, keys)
+                for ia in range(obj_surf[oi], obj_surf[oi + 1]):
+                    x0, x1 = (
+                        boxes[np.uint64(surf_cells[ia]), 0],
+                        boxes[np.uint64(surf_cells[ia]), 1],
+                    )
+                    if not (math.isfinite(x0) and math.isfinite(x1)):
+                        widest = -1.0
             for ia in range(obj_surf[oi], obj_surf[oi + 1]):
                 a = surf_cells[ia]
-                for ib in range(obj_surf[oj], obj_surf[oj + 1]):
+                if widest >= 0.0:
+                    n = _swept(boxes, static, surf_cells, a, j0, j1, order, keys, widest, cand)
+                    for i in range(j0, j0 + n):
+                        if k < cap:
+                            b = surf_cells[j0 + cand[i]]
+                            _put_pair(pairs, pair_count, mirror, rc, base + k, a, b, robot_self)
+                        k += 1
+                    continue
+                for ib in range(j0, j1):
                     b = surf_cells[ib]
                     if a == b or (static[a] and static[b]) or not _near(boxes, a, b, PAIR_MARGIN):
                         continue
                     if k < cap:
-                        pairs[base + k, 0] = a
-                        pairs[base + k, 1] = b
-                        far = abs(rc[a, 0] - rc[b, 0]) > 1 or abs(rc[a, 1] - rc[b, 1]) > 1
-                        pair_count[base + k] = robot_self and far
-                        st.pair_mirror[base + k] = -1
+                        _put_pair(pairs, pair_count, mirror, rc, base + k, a, b, robot_self)
                     k += 1
             if oi == oj and k <= cap:  # self pairs: link (a, b) and (b, a)
                 for i in range(base + k0, base + k):

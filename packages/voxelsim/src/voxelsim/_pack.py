@@ -139,6 +139,9 @@ class State(NamedTuple):
     cert: np.ndarray  # (cap,) epoch in which the listed pair was proven contact-free, or -1
     cert_c: np.ndarray  # (cap, CERT_C, 3) corners left to a c == 0 check: point, TL, BR
     cert_nc: np.ndarray  # (cap,) how many
+    sweep_order: np.ndarray  # (surface cells,) each object's cells by box x (_build_pairs)
+    sweep_keys: np.ndarray  # (surface cells,) their boxes' left edges, sorted
+    sweep_cand: np.ndarray  # (surface cells,) scratch: one cell's partners, by offset
     cert_epoch: np.ndarray  # (B,) current certificate epoch
     cert_pos: np.ndarray  # (P, 2) positions at the start of the epoch
     cert_moved: np.ndarray  # (B,) largest coordinate change of a point since cert_pos
@@ -441,6 +444,12 @@ def new_state(models: Sequence[WorldModel], topo: Topology) -> State:
         cert=np.full(int(topo.w_pcap[-1]), -1, dtype=np.int64),
         cert_c=np.zeros((int(topo.w_pcap[-1]), CERT_C, 3), dtype=np.int64),
         cert_nc=np.zeros(int(topo.w_pcap[-1]), dtype=np.int64),
+        sweep_order=np.concatenate(
+            [np.arange(n, dtype=np.int64) for n in np.diff(topo.obj_surf)]
+            or [np.zeros(0, np.int64)]
+        ),
+        sweep_keys=z(topo.surf_cells.shape[0]),
+        sweep_cand=np.zeros(topo.surf_cells.shape[0], dtype=np.int64),
         cert_epoch=np.zeros(len(models), dtype=np.int64),
         cert_pos=pos.copy(),
         cert_moved=np.zeros(len(models)),
