@@ -119,6 +119,7 @@ def test_an_unstable_lane_stops_alone_and_the_others_go_on(lane) -> None:
     crushed = np.random.default_rng(2).uniform(0.0, 0.05, (pts, 2)) + batch.com(lane, "robot")
     for sim, rows in ((batch, robot), (alone[lane], alone[lane].object_slice(0, "robot"))):
         sim._state.pos[rows] = crushed
+        sim._state.pos_last[rows] = crushed  # between steps pos_last == pos (State)
     verdict = batch.step(acts[2])
     assert verdict.tolist() == [i == lane for i in range(NL)]
     for i, sim in enumerate(alone):

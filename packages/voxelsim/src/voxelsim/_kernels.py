@@ -935,17 +935,21 @@ def _contacts(cx, ox, lx, w, prof, t):
 
 
 @jit_inline
-def _track(dyn, pos, vx, w, prof, t):
-    """End a substep of world ``w`` after its projection: true velocities (spec 3.5), motion
-    tracking for the pair list and the certificates. Returns (True if a new certificate
-    epoch must start, t)."""
+def _track(dyn, pos, vx, w, velocities, prof, t):
+    """End a substep of world ``w`` after its projection: true velocities (spec 3.5; unless
+    ``velocities`` is False: the lanes' projection made them), motion tracking for the pair
+    list and the certificates. Returns (True if a new certificate epoch must start, t)."""
     u, pos_last, ref_pos, cert_pos, list_ok, cert_margin, cert_moved = vx
+    if velocities:
+        for i in range(dyn.shape[0]):
+            p = np.uint64(dyn[i])
+            for k in range(2):
+                u[p, k] = (pos[p, k] - pos_last[p, k]) / K.DT
+                pos_last[p, k] = pos[p, k]
     moved, moved_c = 0.0, 0.0
     for i in range(dyn.shape[0]):
         p = np.uint64(dyn[i])
         for k in range(2):
-            u[p, k] = (pos[p, k] - pos_last[p, k]) / K.DT
-            pos_last[p, k] = pos[p, k]
             moved = max(moved, abs(pos[p, k] - ref_pos[p, k]))
             moved_c = max(moved_c, abs(pos[p, k] - cert_pos[p, k]))
     if not moved <= 0.5 * PAIR_MARGIN:  # also true for NaN
@@ -995,7 +999,7 @@ def _step_world(topo, st, w, action):
         _project(views[3], dyn, fixed, pos, delta, views[4])
         t = _lap(prof, w, _PROJECT, t)
         # 5. true velocities; track motion for the pair list and the certificates
-        renew, t = _track(dyn, pos, vx, w, prof, t)
+        renew, t = _track(dyn, pos, vx, w, True, prof, t)
         if renew:
             _new_epoch(topo, st, w)
         t = _lap(prof, w, _VEL, t)
@@ -1098,7 +1102,7 @@ def _step_lanes(topo, st, g, actions, active, unstable):
         planed = rk4(LS, LR, LG, lsp, dyn_pts, d0, dfixed, live, pos, coll, planed, in_lanes)
         t = _share(prof, ws, live, n_live, _RK4, t)
         if in_lanes:
-            project(LS, proj, dyn_pts, d0, dfixed, live, pos)
+            project(LS, proj, dyn_pts, d0, dfixed, live, pos, st.u, st.pos_last)
         else:  # a group too big for the L1 cache: projection per world
             for lane in range(NL):
                 if live[lane]:
@@ -1109,7 +1113,7 @@ def _step_lanes(topo, st, g, actions, active, unstable):
             if not live[lane]:
                 continue
             w = ws[lane]
-            renew, t = _track(dyn_pts[w_dyn[w] : w_dyn[w + 1]], pos, vx, w, prof, t)
+            renew, t = _track(dyn_pts[w_dyn[w] : w_dyn[w + 1]], pos, vx, w, not in_lanes, prof, t)
             if renew:
                 _new_epoch(topo, st, w)
             t = _lap(prof, w, _VEL, t)

@@ -356,14 +356,37 @@ def rk4(LS, LR, LG, sp, dyn_pts, d0, dfixed, live, pos, coll, planed, in_lanes):
 
 
 @jit
-def project(LS, proj, dyn_pts, d0, dfixed, live, pos):
+def project(LS, proj, dyn_pts, d0, dfixed, live, pos, u, pos_last):
     """The edge-length projection (spec 3.4) after :func:`rk4` in the lanes, then the
-    ``live`` lanes' positions written back to ``pos``; ``proj`` as in :func:`_project`."""
+    ``live`` lanes' positions written back to ``pos`` with their true velocities (spec 3.5:
+    ``u = (x - x_last) / dt``, x_last being the substep's start, column X0, four lanes in one
+    packed division); ``proj`` as in :func:`_project`."""
     n_dyn = dfixed.shape[0]
     _project(LS, proj, n_dyn, dfixed)
     for j in range(n_dyn):
-        for lane in range(NL):
-            if live[lane]:
-                q = np.uint64(dyn_pts[d0[lane] + j])
-                pos[q, 0] = LS[_ix(j, XS, lane)]
-                pos[q, 1] = LS[_ix(j, XS + 1, lane)]
+        x0, x1 = LS[_ix(j, XS, 0)], LS[_ix(j, XS, 1)]
+        x2, x3 = LS[_ix(j, XS, 2)], LS[_ix(j, XS, 3)]
+        y0, y1 = LS[_ix(j, XS + 1, 0)], LS[_ix(j, XS + 1, 1)]
+        y2, y3 = LS[_ix(j, XS + 1, 2)], LS[_ix(j, XS + 1, 3)]
+        ux0 = (x0 - LS[_ix(j, X0, 0)]) / K.DT
+        ux1 = (x1 - LS[_ix(j, X0, 1)]) / K.DT
+        ux2 = (x2 - LS[_ix(j, X0, 2)]) / K.DT
+        ux3 = (x3 - LS[_ix(j, X0, 3)]) / K.DT
+        uy0 = (y0 - LS[_ix(j, X0 + 1, 0)]) / K.DT
+        uy1 = (y1 - LS[_ix(j, X0 + 1, 1)]) / K.DT
+        uy2 = (y2 - LS[_ix(j, X0 + 1, 2)]) / K.DT
+        uy3 = (y3 - LS[_ix(j, X0 + 1, 3)]) / K.DT
+        _put(dyn_pts, d0, j, live, 0, x0, y0, ux0, uy0, pos, u, pos_last)
+        _put(dyn_pts, d0, j, live, 1, x1, y1, ux1, uy1, pos, u, pos_last)
+        _put(dyn_pts, d0, j, live, 2, x2, y2, ux2, uy2, pos, u, pos_last)
+        _put(dyn_pts, d0, j, live, 3, x3, y3, ux3, uy3, pos, u, pos_last)
+
+
+@jit
+def _put(dyn_pts, d0, j, live, lane, x, y, ux, uy, pos, u, pos_last):
+    """Row ``j``'s end of substep, for lane ``lane`` if it is live (see :func:`project`)."""
+    if live[lane]:
+        q = np.uint64(dyn_pts[d0[lane] + j])
+        pos[q, 0], pos[q, 1] = x, y
+        u[q, 0], u[q, 1] = ux, uy
+        pos_last[q, 0], pos_last[q, 1] = x, y

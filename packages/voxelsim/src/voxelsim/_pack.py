@@ -112,7 +112,7 @@ class State(NamedTuple):
 
     pos: np.ndarray  # (P, 2)
     vel: np.ndarray
-    pos_last: np.ndarray
+    pos_last: np.ndarray  # positions at the end of the last substep: equal to pos between steps
     u: np.ndarray  # true (finite-difference) velocity
     goal: np.ndarray  # (S,)
     rest: np.ndarray  # current rest lengths, one per entry of ``aspr`` (same order)
