@@ -140,7 +140,8 @@ def _c_apart(px, py, tlx, tly, brx, bry, D):
 @jit
 def _stays_outside(px, py, tlx, tly, brx, bry, x0, x1, y0, y1, D):
     """``_inside`` stays False while no point moves more than ``D`` in either coordinate
-    (``_clear_of_box`` and ``_c_apart``)."""
+    (``_clear_of_box`` and ``_c_apart``, which ``_narrow`` tests apart; the tests check the
+    bound through this)."""
     return _clear_of_box(px, py, x0, x1, y0, y1, D) and _c_apart(px, py, tlx, tly, brx, bry, D)
 
 
@@ -412,6 +413,16 @@ def _put_pair(pairs, pair_count, mirror, rc, i, a, b, robot_self):
 
 
 @jit
+def _finite_x(boxes, surf_cells, i0, i1):
+    """The boxes of surface cells ``i0:i1`` have finite x bounds."""
+    for i in range(i0, i1):
+        c = np.uint64(surf_cells[i])
+        if not (math.isfinite(boxes[c, 0]) and math.isfinite(boxes[c, 1])):
+            return False
+    return True
+
+
+@jit
 def _sweep_order(boxes, surf_cells, j0, j1, order, keys):
     """Order the surface cells ``j0:j1`` of an object by the left edge of their boxes.
 
@@ -498,15 +509,10 @@ def _build_pairs(topo, st, w):
             k0 = k
             j0, j1 = obj_surf[oj], obj_surf[oj + 1]
             widest = -1.0
-            if j1 - j0 > SWEEP_MIN:
+            if j1 - j0 > SWEEP_MIN and _finite_x(
+                boxes, surf_cells, obj_surf[oi], obj_surf[oi + 1]
+            ):
                 widest = _sweep_order(boxes, surf_cells, j0, j1, order, keys)
-                for ia in range(obj_surf[oi], obj_surf[oi + 1]):
-                    x0, x1 = (
-                        boxes[np.uint64(surf_cells[ia]), 0],
-                        boxes[np.uint64(surf_cells[ia]), 1],
-                    )
-                    if not (math.isfinite(x0) and math.isfinite(x1)):
-                        widest = -1.0
             for ia in range(obj_surf[oi], obj_surf[oi + 1]):
                 a = surf_cells[ia]
                 if widest >= 0.0:
