@@ -1,5 +1,9 @@
 """The Simulator API: shapes, validation, state access."""
 
+import os
+import subprocess
+import sys
+
 import numpy as np
 import pytest
 from strategies import random_body
@@ -59,3 +63,28 @@ def test_orientation_of_a_rotated_body():
     pts = np.random.default_rng(0).normal(size=(10, 2))
     rot = np.array([[0.0, -1.0], [1.0, 0.0]])  # +90 degrees, counter-clockwise
     assert vs.orientation(pts @ rot.T, pts) == pytest.approx(np.pi / 2, abs=1e-6)
+
+
+_PLAIN_PYTHON = """
+import sys
+import numpy as np
+import voxelsim as vs
+body = np.array([[3, 3, 0], [0, 1, 4], [2, 2, 4]])
+sim = vs.Simulator([vs.worlds.carrier(body)] * 3 + [vs.worlds.walker(body)])
+acts = np.random.default_rng(0).uniform(0.6, 1.6, (2, 4, sim.max_actuators))
+for a in acts:
+    sim.step(a)
+np.save(sys.argv[1], np.concatenate([sim.positions(w) for w in range(4)]))
+"""
+
+
+def test_the_kernels_run_as_plain_python_with_the_same_numbers(tmp_path):
+    """With NUMBA_DISABLE_JIT=1 (for debugging with pdb or coverage) the same kernels run as
+    Python code, lane group included, and give the compiled build's numbers bit for bit."""
+    out = {}
+    for jit in ("0", "1"):
+        path = tmp_path / f"jit{jit}.npy"
+        env = dict(os.environ, NUMBA_DISABLE_JIT=jit)
+        subprocess.run([sys.executable, "-c", _PLAIN_PYTHON, str(path)], check=True, env=env)
+        out[jit] = np.load(path)
+    np.testing.assert_array_equal(out["0"], out["1"])
