@@ -90,6 +90,14 @@ def _near(boxes, a, b, m):
 
 
 @jit
+def _quirk_c(px, py, tlx, tly, brx, bry):
+    """``c = cross(BR - p, TL - p)``, whose exact zero makes ``_inside`` pass (EvoGym's quirk).
+    One definition for ``_inside`` and ``_collinear``, which must round it alike, and for
+    ``_c_apart``'s bound."""
+    return (brx - px) * (tly - py) - (bry - py) * (tlx - px)
+
+
+@jit
 def _inside(px, py, tlx, tly, trx, try_, blx, bly, brx, bry, x0, x1, y0, y1):
     """Point-in-cell test of spec 5.3 (two triangles, boundaries inside).
 
@@ -98,12 +106,12 @@ def _inside(px, py, tlx, tly, trx, try_, blx, bly, brx, bry, x0, x1, y0, y1):
     the closed triangles only if it lies in the cell's closed bounding box ``[x0, x1] x [y0,
     y1]``, which rejects most points with four comparisons before the other cross products.
     """
-    tlx, tly, brx, bry = tlx - px, tly - py, brx - px, bry - py
-    c = brx * tly - bry * tlx
+    c = _quirk_c(px, py, tlx, tly, brx, bry)
     if c == 0.0:
         return True
     if px < x0 or px > x1 or py < y0 or py > y1:
         return False
+    tlx, tly, brx, bry = tlx - px, tly - py, brx - px, bry - py
     trx, try_ = trx - px, try_ - py
     a = tlx * try_ - tly * trx
     b = trx * bry - try_ * brx
@@ -132,7 +140,7 @@ def _c_apart(px, py, tlx, tly, brx, bry, D):
     The slack covers the rounding of ``c`` (~1e-17 here)."""
     m = 2.0 * D
     ux, uy, vx, vy = brx - px, bry - py, tlx - px, tly - py
-    c = ux * vy - uy * vx
+    c = _quirk_c(px, py, tlx, tly, brx, bry)
     bound = m * (abs(ux) + abs(uy) + abs(vx) + abs(vy)) + 2.0 * m * m
     return abs(c) > bound + 1e-12
 
@@ -147,11 +155,9 @@ def _stays_outside(px, py, tlx, tly, brx, bry, x0, x1, y0, y1, D):
 
 @jit
 def _collinear(pos, p, tl, br):
-    """``_inside``'s first test on its own: ``c == 0`` exactly, the same operations."""
+    """``_inside``'s first test on its own: ``c == 0`` exactly (``_quirk_c``)."""
     p, tl, br = np.uint64(p), np.uint64(tl), np.uint64(br)
-    px, py = pos[p, 0], pos[p, 1]
-    tlx, tly, brx, bry = pos[tl, 0] - px, pos[tl, 1] - py, pos[br, 0] - px, pos[br, 1] - py
-    return brx * tly - bry * tlx == 0.0
+    return _quirk_c(pos[p, 0], pos[p, 1], pos[tl, 0], pos[tl, 1], pos[br, 0], pos[br, 1]) == 0.0
 
 
 @jit
@@ -946,16 +952,13 @@ def _track(dyn, pos, vx, w, velocities, prof, t):
     ``velocities`` is False: the lanes' projection made them), motion tracking for the pair
     list and the certificates. Returns (True if a new certificate epoch must start, t)."""
     u, pos_last, ref_pos, cert_pos, list_ok, cert_margin, cert_moved = vx
-    if velocities:
-        for i in range(dyn.shape[0]):
-            p = np.uint64(dyn[i])
-            for k in range(2):
-                u[p, k] = (pos[p, k] - pos_last[p, k]) / K.DT
-                pos_last[p, k] = pos[p, k]
     moved, moved_c = 0.0, 0.0
     for i in range(dyn.shape[0]):
         p = np.uint64(dyn[i])
         for k in range(2):
+            if velocities:
+                u[p, k] = (pos[p, k] - pos_last[p, k]) / K.DT
+                pos_last[p, k] = pos[p, k]
             moved = max(moved, abs(pos[p, k] - ref_pos[p, k]))
             moved_c = max(moved_c, abs(pos[p, k] - cert_pos[p, k]))
     if not moved <= 0.5 * PAIR_MARGIN:  # also true for NaN
