@@ -444,10 +444,8 @@ def new_state(models: Sequence[WorldModel], topo: Topology) -> State:
         cert=np.full(int(topo.w_pcap[-1]), -1, dtype=np.int64),
         cert_c=np.zeros((int(topo.w_pcap[-1]), CERT_C, 3), dtype=np.int64),
         cert_nc=np.zeros(int(topo.w_pcap[-1]), dtype=np.int64),
-        sweep_order=np.concatenate(
-            [np.arange(n, dtype=np.int64) for n in np.diff(topo.obj_surf)]
-            or [np.zeros(0, np.int64)]
-        ),
+        sweep_order=np.arange(topo.surf_cells.shape[0])
+        - np.repeat(topo.obj_surf[:-1], np.diff(topo.obj_surf)),
         sweep_keys=z(topo.surf_cells.shape[0]),
         sweep_cand=np.zeros(topo.surf_cells.shape[0], dtype=np.int64),
         cert_epoch=np.zeros(len(models), dtype=np.int64),
