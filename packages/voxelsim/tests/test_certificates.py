@@ -1,10 +1,11 @@
 """Tests that let the kernels skip work: contact-free certificates of listed pairs
-(voxelsim._kernels._stays_outside) and the projection's sure-inside lengths.
+(the clearances of voxelsim._kernels: _box_clearance, _c_clearance, _sides_clearance) and the
+projection's sure-inside lengths.
 
-A certificate lets the narrow phase skip a pair while no point has moved more than a margin;
-it must never skip a corner test that could pass. The trajectories with certificates are
-compared with brute force (no pair list, hence no certificates) in test_properties.py; here
-the geometric bound itself is checked against perturbed cells.
+A certificate lets the narrow phase skip a pair while no point has moved more than the
+pair's clearance; it must never skip a corner test that could pass. The trajectories with
+certificates are compared with brute force (no pair list, hence no certificates) in
+test_properties.py; here the geometric bounds themselves are checked against perturbed cells.
 """
 
 from __future__ import annotations
@@ -17,12 +18,11 @@ from strategies import random_body, seeds
 import voxelsim as vs
 from voxelsim._kernels import (
     _SIDES_AT,
-    SIDE_SLACK,
-    _clear_of_box,
+    _box_clearance,
     _inside,
     _intersects,
     _listed_pairs,
-    _seg_clear,
+    _sides_clearance,
     _stays_outside,
 )
 from voxelsim._pack import CERT_C, _sure_inside
@@ -41,7 +41,7 @@ VERTICES = np.array(np.meshgrid(*[[-1.0, 1.0]] * 6)).reshape(6, -1).T  # moves o
 @given(
     corners=st.lists(st.tuples(coord, coord), min_size=4, max_size=4),
     point=st.tuples(coord, coord),
-    D=st.floats(1e-4, 0.02),
+    D=st.floats(1e-4, 0.05),
     seed=st.integers(0, 2**32 - 1),
 )
 def test_a_certified_corner_stays_outside_under_every_allowed_motion(corners, point, D, seed):
@@ -80,14 +80,15 @@ SIDES = np.array([[0, 1], [1, 3], [2, 3], [0, 2]])  # top, right, bottom, left (
 def test_an_open_corner_whose_sides_stay_clear_never_meets_a_side(main, ref, corner, D, seed):
     """An open corner (one that may pass _inside through c == 0) is dropped from a certificate
     when both its cell's sides at it clear the other cell's box by 2D + SIDE_SLACK
-    (``_sides_clear``): under every allowed motion, neither may then intersect a side of the
-    other cell, so a passing corner test finds no side to push against."""
+    (``_sides_clearance`` >= D): under every allowed motion, neither may then intersect a side
+    of the other cell, so a passing corner test finds no side to push against."""
     unit = np.array([[0, 0.1], [0.1, 0.1], [0, 0], [0.1, 0]])
     qm, qr = np.array(main) * 0.5 + unit, np.array(ref) + unit
     x0, x1, y0, y1 = _box(qr)
-    m = 2.0 * D + SIDE_SLACK
+    ends = np.zeros((1, 4, 2), dtype=np.int64)
+    ends[0] = SIDES
     sides = [SIDES[s] for s in _SIDES_AT[corner]]
-    if not all(_seg_clear(*qm[a], *qm[b], x0, x1, y0, y1, m) for a, b in sides):
+    if _sides_clearance(qm, ends, 0, corner, x0, x1, y0, y1) < D:
         return
     rng = np.random.default_rng(seed)
     for trial in range(40):
@@ -118,14 +119,15 @@ def test_collinear_corner_is_never_certified():
     seed=st.integers(0, 2**32 - 1),
 )
 def test_an_open_corner_can_only_pass_through_c_zero(corners, t, off, D, seed):
-    """A corner clear of the box but not ``_c_apart`` (near the line through TL and BR: the far
-    corner of a diagonal neighbour) is certified with an exact ``c == 0`` check left open:
+    """A corner clear of the box but with a small ``_c_clearance`` (near the line through TL
+    and BR: the far corner of a diagonal neighbour) is certified with an exact ``c == 0``
+    check left open:
     under every allowed motion, ``_inside`` must equal that check."""
     quad = np.array(corners) + np.array([[0, 0.1], [0.1, 0.1], [0, 0], [0.1, 0]])  # TL TR BL BR
     tl, br = quad[0], quad[3]
     p = tl + t * (br - tl) + np.array([off, -off])  # on or near the diagonal's line
     x0, x1, y0, y1 = _box(quad)
-    if not _clear_of_box(p[0], p[1], x0, x1, y0, y1, D):
+    if _box_clearance(p[0], p[1], x0, x1, y0, y1) < D:
         return
     rng = np.random.default_rng(seed)
     for v in [*(VERTICES * D), *rng.uniform(-D, D, (20, 6))]:
@@ -145,14 +147,63 @@ def test_a_collinear_open_corner_sends_its_pair_to_the_narrow_phase():
     pairs, pair_count = np.array([[0, 1], [0, 1]]), np.zeros(2, dtype=np.int64)
     cert_c = np.zeros((2, CERT_C, 3), dtype=np.int64)
     cert_c[0, 0], cert_c[1, 0] = (3, 0, 1), (2, 0, 1)
-    cert, cert_nc = np.array([7, 7]), np.array([1, 1])
+    cert, cert_nc = np.array([0.5, 0.5]), np.array([1, 1])
     buf = np.zeros((4, 3), dtype=np.int64)
     n, count, resume = _listed_pairs(
-        boxes, buf, 0, pairs, pair_count, cert, 7, 0, 2, (pos, cert_c, cert_nc)
+        boxes, buf, 0, pairs, pair_count, cert, 0.25, 0, 2, (pos, cert_c, cert_nc)
     )
     assert (n, count, resume) == (1, 0, -1)
     assert buf[0].tolist() == [0, 1, 1]
-    assert cert.tolist() == [7, -1]
+    assert cert.tolist() == [0.5, -1.0]
+
+
+def test_a_certificate_ends_when_the_motion_bound_passes_it():
+    """A certified pair is skipped while the world's motion bound is at most its ``cert``
+    value and collected once the bound is past it."""
+    pos = np.zeros((4, 2))
+    boxes = np.array([[0.0, 1.0, 0.0, 1.0]] * 2)
+    pairs, pair_count = np.array([[0, 1], [1, 0]]), np.zeros(2, dtype=np.int64)
+    cert_c, cert_nc = np.zeros((2, CERT_C, 3), dtype=np.int64), np.zeros(2, dtype=np.int64)
+    buf = np.zeros((4, 3), dtype=np.int64)
+    for bound, collected in [(0.3, [1]), (0.2, []), (0.5, [0, 1])]:
+        cert = np.array([0.4, 0.2])
+        n, _, _ = _listed_pairs(
+            boxes, buf, 0, pairs, pair_count, cert, bound, 0, 2, (pos, cert_c, cert_nc)
+        )
+        assert buf[:n, 2].tolist() == collected
+
+
+def _bound(state) -> np.ndarray:
+    """Each world's motion bound now (voxelsim._kernels._contacts)."""
+    return state.cert_bound + state.cert_moved
+
+
+@settings(max_examples=3)
+@given(seed=seeds)
+def test_the_motion_bound_never_falls_short_of_the_motion(seed):
+    """Certificates rest on the motion bound of ``_new_epoch``: between any two env steps of
+    one bound's run (no list rebuild between), no point moves more in either coordinate than
+    ``bound(t) - bound(tc) + 2 moved(tc)``; with margin 0 every substep is an epoch, the
+    tightest case for the rounding slack."""
+    for margin in (0.005, 0.0):
+        worlds = [vs.worlds.TASK_WORLDS[t](random_body(seed)) for t in ("Walker-v0", "Carrier-v0")]
+        sim = vs.Simulator(worlds)
+        sim._state.cert_margin[:] = margin
+        rng = np.random.default_rng(seed)
+        seen = [[] for _ in worlds]  # (positions, bound, moved) since the last restart
+        checked = 0
+        for _ in range(40):
+            sim.step(rng.uniform(0.6, 1.6, (len(worlds), sim.max_actuators)))
+            bound, st_ = _bound(sim._state), sim._state
+            for w in range(len(worlds)):
+                x, ref = sim.positions(w), st_.ref_pos[sim._range(w, None)]
+                if seen[w] and (bound[w] < seen[w][-1][1] or (ref != seen[w][-1][3]).any()):
+                    seen[w] = []  # restarted: past its maximum, or a new list (new ref_pos)
+                for x0, b0, m0, _ in seen[w]:
+                    assert np.abs(x - x0).max() <= bound[w] - b0 + 2 * m0
+                    checked += 1
+                seen[w].append((x, bound[w], st_.cert_moved[w], ref.copy()))
+        assert checked >= 20  # not vacuous: many intervals were compared
 
 
 @settings(max_examples=4)
@@ -161,7 +212,7 @@ def test_certificate_margin_never_changes_a_result(seed, margin):
     """Any margin is exact (0 makes nearly every epoch one substep long): trajectories equal
     the default margin's bit for bit, and certificates are in use, among them ones of
     diagonal neighbours, whose far corners lie on the line c == 0 and are left out because
-    their sides stay clear (``_sides_clear``)."""
+    their sides stay clear (``_sides_clearance``)."""
     worlds = [vs.worlds.TASK_WORLDS[t](random_body(seed)) for t in sorted(vs.worlds.TASK_WORLDS)]
     normal, other = vs.Simulator(worlds), vs.Simulator(worlds)
     other._state.cert_margin[:] = margin
@@ -173,9 +224,10 @@ def test_certificate_margin_never_changes_a_result(seed, margin):
         np.testing.assert_array_equal(verdicts[0], verdicts[1])
         for sim in (normal, other):
             sim.reset(verdicts[0])
-        used += int((normal._state.cert > 0).sum())  # certified in some epoch
         st_ = normal._state
-        live = (st_.cert == st_.cert_epoch.max()) & (st_.cert_nc == 0)  # no corner left open
+        used += int((st_.cert >= 0.0).sum())  # certified at some time
+        in_world = np.repeat(np.arange(len(worlds)), np.diff(normal._topo.w_pcap))
+        live = (st_.cert >= _bound(st_)[in_world]) & (st_.cert_nc == 0)  # no corner left open
         d = np.abs(rc[st_.pairs[live, 0]] - rc[st_.pairs[live, 1]])
         diagonal += int(((d[:, 0] == 1) & (d[:, 1] == 1)).sum())
     assert used > 0

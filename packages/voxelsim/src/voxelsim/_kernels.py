@@ -33,6 +33,8 @@ PAIR_MARGIN = 0.04  # Verlet-list margin (simulator units) of the dynamic broad 
 # coordinates they and the motion tracking take round to half an ulp, 1.2e-10 at 1e6, so the
 # bounds hold while every coordinate stays below 1e6 in magnitude (the task worlds span ~100)
 CERT_SLACK = 1e-9
+CERT_LIFE = 0.0025  # least motion bound growth a new certificate must cover (_contacts)
+CERT_BOUND_MAX = 1.0  # a world's motion bound restarts past this (_new_epoch)
 # Clearance beyond 2D that lets a certificate drop an open corner whose two sides stay away from
 # the other cell (_sides_clear): large against the rounding of _intersects' parameters, small
 # against the ~0.1 by which a diagonal neighbour's far sides miss the cell
@@ -132,59 +134,61 @@ def _inside(px, py, tlx, tly, trx, try_, blx, bly, brx, bry, x0, x1, y0, y1):
 
 
 @jit
-def _clear_of_box(px, py, x0, x1, y0, y1, D):
-    """The point stays outside the cell's box while no point moves more than ``D`` in either
-    coordinate: it is more than ``2 D`` outside it (the box edges and the point each move at
-    most ``D``), plus ``CERT_SLACK`` for the rounding of these bounds and of the motion."""
-    m = 2.0 * D + CERT_SLACK
-    return not (x0 - m <= px <= x1 + m and y0 - m <= py <= y1 + m)
+def _box_clearance(px, py, x0, x1, y0, y1):
+    """The largest motion ``D`` (of every point, in either coordinate) under which the point
+    stays outside the cell's box: half its distance outside the box (the box edges and the
+    point each move at most ``D``), less ``CERT_SLACK`` for the rounding of these differences
+    and of the motion. Negative for a point in the box."""
+    gap = max(max(x0 - px, px - x1), max(y0 - py, py - y1))
+    return (gap - CERT_SLACK) * 0.5
 
 
 @jit
-def _c_apart(px, py, tlx, tly, brx, bry, D):
-    """``c = cross(BR - p, TL - p)`` (the quirk of ``_inside``) stays away from 0 while no
-    point moves more than ``D``: moving the three points changes ``BR - p`` and ``TL - p`` by
-    at most ``2 D`` per coordinate, hence ``c`` by at most ``2 D (|u|_1 + |v|_1) + 8 D^2``.
-    ``CERT_SLACK`` covers the rounding of ``c`` (its differences round to half an ulp of the
-    coordinates)."""
-    m = 2.0 * D
+def _c_clearance(px, py, tlx, tly, brx, bry):
+    """The largest motion ``D`` under which ``c = cross(u, v)``, ``u = BR - p``, ``v = TL - p``
+    (the quirk of ``_inside``), keeps its sign. Moves of at most ``D`` per coordinate change
+    ``c`` by ``dBR x v + u x dTL + dp x (u - v)`` (first order: ``D (|u|_1 + |v|_1 +
+    |u - v|_1) = D S``) plus ``dBR x dTL - dBR x dp - dp x dTL`` (at most ``6 D^2``), so
+    ``D`` is the positive root of ``6 D^2 + S D = |c|``, less ``CERT_SLACK`` on ``|c|`` for
+    its rounding (its differences round to half an ulp of the coordinates) and a relative
+    1e-12 for the rounding of the root, written without cancellation."""
     ux, uy, vx, vy = brx - px, bry - py, tlx - px, tly - py
     c = _quirk_c(px, py, tlx, tly, brx, bry)
-    bound = m * (abs(ux) + abs(uy) + abs(vx) + abs(vy)) + 2.0 * m * m
-    return abs(c) > bound + CERT_SLACK
+    S = abs(ux) + abs(uy) + abs(vx) + abs(vy) + abs(ux - vx) + abs(uy - vy)
+    r = abs(c) - CERT_SLACK
+    return 2.0 * r / (S + math.sqrt(S * S + 24.0 * max(r, 0.0))) * (1.0 - 1e-12)
 
 
 @jit
-def _seg_clear(ax, ay, bx, by, x0, x1, y0, y1, m):
-    """Segment ``a``-``b`` lies more than ``m`` to one side of the box ``[x0, x1] x [y0, y1]``."""
-    if max(ax, bx) < x0 - m or min(ax, bx) > x1 + m:
-        return True
-    return max(ay, by) < y0 - m or min(ay, by) > y1 + m
+def _seg_gap(ax, ay, bx, by, x0, x1, y0, y1):
+    """How far segment ``a``-``b`` lies to one side of the box ``[x0, x1] x [y0, y1]``
+    (negative if it meets the box's slabs on every side)."""
+    gx = max(x0 - max(ax, bx), min(ax, bx) - x1)
+    return max(gx, max(y0 - max(ay, by), min(ay, by) - y1))
 
 
 @jit
-def _sides_clear(pos, ends, main, corner, x0, x1, y0, y1, D):
-    """Both sides of cell ``main`` at ``corner`` stay clear of the other cell's box (whose sides
-    lie in it) while no point moves more than ``D``: ``_intersects`` of them with any side of
-    that cell stays False, so its corner test can pass (through ``c == 0``) without a force
-    following, which is what a certificate needs. Separated by ``2 D + SIDE_SLACK``, the
+def _sides_clearance(pos, ends, main, corner, x0, x1, y0, y1):
+    """The largest motion ``D`` under which both sides of cell ``main`` at ``corner`` stay
+    clear of the other cell's box (whose sides lie in it): ``_intersects`` of them with any
+    side of that cell stays False, so its corner test can pass (through ``c == 0``) without a
+    force following, which is what a certificate needs. Separated by ``2 D + SIDE_SLACK``, the
     moved segments stay apart by ``SIDE_SLACK``, and the segment parameters of
     ``_intersects`` (|det| >= 1e-4) stay outside [0, 1] by far more than they round."""
-    m = 2.0 * D + SIDE_SLACK
+    gap = np.inf
     for k in range(2):
         ms = _SIDES_AT[corner, k]
         a, b = np.uint64(ends[main, ms, 0]), np.uint64(ends[main, ms, 1])
-        if not _seg_clear(pos[a, 0], pos[a, 1], pos[b, 0], pos[b, 1], x0, x1, y0, y1, m):
-            return False
-    return True
+        gap = min(gap, _seg_gap(pos[a, 0], pos[a, 1], pos[b, 0], pos[b, 1], x0, x1, y0, y1))
+    return (gap - SIDE_SLACK) * 0.5
 
 
 @jit
 def _stays_outside(px, py, tlx, tly, brx, bry, x0, x1, y0, y1, D):
-    """``_inside`` stays False while no point moves more than ``D`` in either coordinate
-    (``_clear_of_box`` and ``_c_apart``, which ``_narrow`` tests apart; the tests check the
-    bound through this)."""
-    return _clear_of_box(px, py, x0, x1, y0, y1, D) and _c_apart(px, py, tlx, tly, brx, bry, D)
+    """``_inside`` stays False while no point moves more than ``D`` in either coordinate (the
+    two clearances ``_narrow`` takes apart; the tests check them through this)."""
+    box = _box_clearance(px, py, x0, x1, y0, y1)
+    return D <= min(box, _c_clearance(px, py, tlx, tly, brx, bry))
 
 
 @jit
@@ -222,7 +226,7 @@ def _touch(coll_on, coll_list, coll_n, w, base, q):
 
 
 @jit
-def _narrow(cx, w, buf, n, epoch, D):
+def _narrow(cx, w, buf, n, until0, dmin):
     """resolve(A, B) then resolve(B, A) (spec 5.1, 5.2, 5.4) for the ``n`` pairs in ``buf``.
 
     The broad phase only collects the overlapping pairs, in canonical order; this one loop
@@ -233,20 +237,22 @@ def _narrow(cx, w, buf, n, epoch, D):
     (``_touch``) so that the next substep clears only those;
     the collectors never pass a pair of two cells that cannot move.
 
-    A listed pair none of whose corner tests can pass while no point moves more than ``D``
-    from where it is now (``_stays_outside``) gets a certificate for the current ``epoch``,
-    with its mirror: the listed-pair collector leaves it out until the epoch ends, which
-    changes no number. A corner that stays clear of the other cell's box but lies near the
-    line through its TL and BR corners (``_c_apart`` fails: diagonal neighbours, whose far
-    corners sit on that line) can only pass through ``c == 0``; a few such corners (up to
-    ``cert_c.shape[1]``)
-    go with the certificate (``cert_c``: point, TL, BR), and the collector checks just those.
+    A listed pair none of whose corner tests can pass while no point moves more than some
+    ``Dc >= dmin`` from where it is now (its clearance: the least over its corners of
+    ``_box_clearance`` and ``_c_clearance``) gets a certificate, with
+    its mirror: ``cert = until0 + Dc``, the value of the world's motion bound up to which the
+    listed-pair collector leaves the pair out (see ``_contacts``), which changes no number.
+    A corner that stays clear of the other cell's box but lies near the line through its TL and
+    BR corners (diagonal neighbours, whose far corners sit on that line) can only pass through
+    ``c == 0``; if its two sides stay clear of the other cell (``_sides_clearance``) that
+    cannot give a force, otherwise a few such corners (up to ``cert_c.shape[1]``) go with the
+    certificate (``cert_c``: point, TL, BR), and the collector checks just those.
     """
     pos, u, coll, boxes, corners, surface, ends, mirror, free, stamps, cert = cx[:11]
     cert_c, cert_nc = cx[11], cx[12]
     coll_on, coll_list, coll_n, base = cx[13], cx[14], cx[15], cx[16][w]
     stamp = stamps[w]
-    contact, skip, sure, nc = False, False, False, 0
+    contact, skip, sure, nc, dc = False, False, False, 0, 0.0
     for j in range(2 * n):
         li = buf[j // 2, 2]  # candidate-list index of the pair, -1 if not listed
         a, b = np.uint64(buf[j // 2, 0]), np.uint64(buf[j // 2, 1])
@@ -256,7 +262,7 @@ def _narrow(cx, w, buf, n, epoch, D):
             # (b, a) makes none either, and skipping it changes no number.
             contact = False
             skip = li >= 0 and 0 <= mirror[li] < li and free[mirror[li]] == stamp
-            sure, nc = li >= 0, 0
+            sure, nc, dc = li >= 0, 0, np.inf
         if skip:
             continue
         main, ref = (a, b) if j % 2 == 0 else (b, a)
@@ -273,16 +279,21 @@ def _narrow(cx, w, buf, n, epoch, D):
             if not _inside(px, py, tlx, tly, trx, try_, blx, bly, brx, bry, x0, x1, y0, y1):
                 if not sure:
                     continue
-                if not _clear_of_box(px, py, x0, x1, y0, y1, D):
+                box = _box_clearance(px, py, x0, x1, y0, y1)
+                if not box >= dmin:  # (NaN: not sure)
                     sure = False
-                elif not _c_apart(px, py, tlx, tly, brx, bry, D) and not _sides_clear(
-                    pos, ends, main, corner, x0, x1, y0, y1, D
-                ):
-                    if nc == cert_c.shape[1]:
-                        sure = False
-                    else:
-                        cert_c[li, nc, 0], cert_c[li, nc, 1], cert_c[li, nc, 2] = p, r0, r3
-                        nc += 1
+                    continue
+                cc = _c_clearance(px, py, tlx, tly, brx, bry)
+                if cc < dmin:  # near c == 0: harmless if its sides stay clear of the cell
+                    cc = _sides_clearance(pos, ends, main, corner, x0, x1, y0, y1)
+                if cc >= dmin:
+                    dc = min(dc, min(box, cc))
+                elif nc == cert_c.shape[1]:
+                    sure = False
+                else:  # only c == 0 could let it pass: checked by the collector
+                    cert_c[li, nc, 0], cert_c[li, nc, 1], cert_c[li, nc, 2] = p, r0, r3
+                    nc += 1
+                    dc = min(dc, box)
                 continue
             sure = False
             best = -1
@@ -346,10 +357,10 @@ def _narrow(cx, w, buf, n, epoch, D):
         if j % 2 == 1 and li >= 0 and not contact:
             free[li] = stamp
             if sure:
-                cert[li], cert_nc[li] = epoch, nc
+                cert[li], cert_nc[li] = until0 + dc, nc
                 m = mirror[li]
                 if m >= 0:  # its corner tests are the same ones
-                    cert[m], cert_nc[m] = epoch, nc
+                    cert[m], cert_nc[m] = until0 + dc, nc
                     for i in range(nc):
                         for k in range(3):
                             cert_c[m, i, k] = cert_c[li, i, k]
@@ -600,13 +611,34 @@ def _build_pairs(topo, st, w):
         p = topo.dyn_pts[i]
         st.ref_pos[p, 0] = st.pos[p, 0]
         st.ref_pos[p, 1] = st.pos[p, 1]
+    _forget_certificates(topo, st, w)
     _new_epoch(topo, st, w)
 
 
 @jit
+def _forget_certificates(topo, st, w):
+    """Void world ``w``'s certificates and restart its motion bound at 0."""
+    for i in range(topo.w_pcap[w], topo.w_pcap[w + 1]):
+        st.cert[i] = -1.0
+    st.cert_bound[w] = 0.0
+    st.cert_moved[w] = 0.0
+
+
+@jit
 def _new_epoch(topo, st, w):
-    """Start a certificate epoch of world ``w`` at the current positions (spec-neutral)."""
-    st.cert_epoch[w] += 1
+    """Start a certificate epoch of world ``w`` at the current positions (spec-neutral).
+
+    The world's motion bound (``cert_bound``) grows by the ending epoch's motion
+    (``cert_moved``, the largest coordinate change of a point) plus ``CERT_SLACK`` for the
+    rounding of that motion and of the sum: by the triangle inequality over epochs, no point
+    has moved more than ``bound(t) - bound(tc) + 2 moved(tc)`` between times ``tc`` and
+    ``t``, where bound is ``cert_bound + cert_moved`` (see ``_contacts``). Past
+    ``CERT_BOUND_MAX`` (or if not finite) the certificates are voided and the bound restarts,
+    which keeps its rounding far below the slack.
+    """
+    st.cert_bound[w] += st.cert_moved[w] + CERT_SLACK
+    if not st.cert_bound[w] <= CERT_BOUND_MAX:
+        _forget_certificates(topo, st, w)
     st.cert_moved[w] = 0.0
     for i in range(topo.w_dyn[w], topo.w_dyn[w + 1]):
         p = topo.dyn_pts[i]
@@ -640,25 +672,26 @@ def _brute_pairs(boxes, static, buf, n, ox, rc, oi, oj, start):
 
 
 @jit
-def _listed_pairs(boxes, buf, n, pairs, pair_count, cert, epoch, lo, hi, pc):
+def _listed_pairs(boxes, buf, n, pairs, pair_count, cert, bound, lo, hi, pc):
     """The overlapping pairs among candidate-list entries ``lo:hi``; returns (n, count, resume).
 
-    Here the resume index is the list index itself. Pairs certified contact-free in this
-    epoch only count for the instability check, once the corners their certificate left open
-    (``pc = (pos, cert_c, cert_nc)``, see ``_narrow``) are off the line ``c == 0``; a pair
-    with such a corner on it loses its certificate and goes to the narrow phase.
+    Here the resume index is the list index itself. Pairs certified contact-free while the
+    world's motion bound stays within ``cert`` (``_narrow``; ``bound`` is its value now) only
+    count for the instability check, once the corners their certificate left open
+    (``pc = (pos, cert_c, cert_nc)``) are off the line ``c == 0``; a pair with such a corner
+    on it loses its certificate and goes to the narrow phase.
     """
     pos, cert_c, cert_nc = pc
     cap = buf.shape[0]
     count = 0
     for k in range(lo, hi):
-        sure = cert[k] == epoch
+        sure = bound <= cert[k]
         if sure:
             for i in range(cert_nc[k]):
                 if _collinear(pos, cert_c[k, i, 0], cert_c[k, i, 1], cert_c[k, i, 2]):
                     sure = False
             if not sure:
-                cert[k] = -1
+                cert[k] = -1.0
             elif pair_count[k] == 0:
                 continue
         a, b = pairs[k, 0], pairs[k, 1]
@@ -960,8 +993,7 @@ def _bind(topo, st):
         st.narrow,
         topo.w_obj,
         topo.w_pcap,
-        st.cert_epoch,
-        st.cert_margin,
+        st.cert_bound,
         st.cert_moved,
         st.overflow,
     )
@@ -994,12 +1026,18 @@ def _contacts(cx, ox, lx, w, prof, t):
     valid; returns (the instability verdict, t)."""
     boxes, static, rc, pairs, pair_count, pair_seg, cert = lx[:7]
     obj_static, obj_robot, obj_surf, narrow, w_obj, w_pcap = lx[7:13]
-    cert_epoch, cert_margin, cert_moved, overflows = lx[13:]
+    cert_bound, cert_moved, overflows = lx[13:]
     buf = narrow[w]
     pc = (cx[0], cx[11], cx[12])
     o0, o1, base = w_obj[w], w_obj[w + 1], w_pcap[w]
-    # certificates made now must hold until no point has moved more than the margin
-    epoch, D = cert_epoch[w], cert_margin[w] + cert_moved[w]
+    # The world's motion bound now (_new_epoch). A certificate made now with clearance Dc
+    # holds while the bound stays within until0 + Dc (no point has moved more than Dc since;
+    # CERT_SLACK covers the rounding of this epoch's motion); dmin makes each last for at
+    # least the margin's worth of motion.
+    moved = cert_moved[w]
+    bound = cert_bound[w] + moved
+    until0 = cert_bound[w] - moved - CERT_SLACK
+    dmin = 2.0 * moved + CERT_LIFE
     overflow = overflows[w]
     unstable = False
     seg, n = 0, 0
@@ -1012,7 +1050,7 @@ def _contacts(cx, ox, lx, w, prof, t):
             while resume >= 0 and not (si and sj):
                 if n == buf.shape[0]:
                     t = _lap(prof, w, _BROAD, t)
-                    _narrow(cx, w, buf, n, epoch, D)
+                    _narrow(cx, w, buf, n, until0, dmin)
                     t = _lap(prof, w, _NARROW, t)
                     n = 0
                 c = 0
@@ -1024,14 +1062,14 @@ def _contacts(cx, ox, lx, w, prof, t):
                     n, c, resume = _brute_pairs(boxes, static, buf, n, ox, rc, oi, oj, resume)
                 else:
                     n, c, resume = _listed_pairs(
-                        boxes, buf, n, pairs, pair_count, cert, epoch, resume, hi, pc
+                        boxes, buf, n, pairs, pair_count, cert, bound, resume, hi, pc
                     )
                 count += c
             seg += 1
         if obj_robot[oi] and count > obj_surf[oi + 1] - obj_surf[oi]:
             unstable = True
     t = _lap(prof, w, _BROAD, t)
-    _narrow(cx, w, buf, n, epoch, D)
+    _narrow(cx, w, buf, n, until0, dmin)
     return unstable, _lap(prof, w, _NARROW, t)
 
 
@@ -1061,10 +1099,8 @@ def _track(dyn, pos, vx, w, velocities, prof, t):
     finite = probe == 0.0
     if not (moved <= 0.5 * PAIR_MARGIN and finite):  # a NaN box is near everything
         list_ok[w] = False
-    if moved_c <= cert_margin[w] and finite:
-        cert_moved[w] = moved_c
-        return False, t
-    return True, t
+    cert_moved[w] = moved_c
+    return not (moved_c <= cert_margin[w] and finite), t
 
 
 @jit

@@ -19,7 +19,7 @@ from voxelsim._build import WorldModel
 from voxelsim._lanes import NC, NCOL, NL, PL
 
 NARROW_BUFFER = 512  # pairs collected before the narrow phase runs (it flushes when full)
-CERT_MARGIN = 0.005  # motion (simulator units) a contact-free certificate covers (_kernels)
+CERT_MARGIN = 0.0025  # motion (simulator units) a contact-free certificate covers (_kernels)
 CERT_C = 4  # corners a certificate may leave to an exact c == 0 check (_kernels._narrow)
 # Identical worlds are stepped in lane groups of up to NL (voxelsim._lanes) when at least this
 # many share a topology: a group costs about what NL single worlds' RK4 would at half the rate,
@@ -139,13 +139,13 @@ class State(NamedTuple):
     pair_mirror: np.ndarray  # (cap,) list index of a self-contact pair's mirror (b, a), or -1
     pair_free: np.ndarray  # (cap,) stamp of the substep in which the pair made no contact
     stamp: np.ndarray  # (B,) substep counter for pair_free
-    cert: np.ndarray  # (cap,) epoch in which the listed pair was proven contact-free, or -1
+    cert: np.ndarray  # (cap,) the world's motion bound up to which the pair is contact-free
     cert_c: np.ndarray  # (cap, CERT_C, 3) corners left to a c == 0 check: point, TL, BR
     cert_nc: np.ndarray  # (cap,) how many
     sweep_order: np.ndarray  # (surface cells,) each object's cells by box x (_build_pairs)
     sweep_keys: np.ndarray  # (surface cells,) their boxes' left edges, sorted
     sweep_cand: np.ndarray  # (surface cells,) scratch: one cell's partners, by offset
-    cert_epoch: np.ndarray  # (B,) current certificate epoch
+    cert_bound: np.ndarray  # (B,) motion bound at the start of the epoch (_kernels._new_epoch)
     cert_pos: np.ndarray  # (P, 2) positions at the start of the epoch
     cert_moved: np.ndarray  # (B,) largest coordinate change of a point since cert_pos
     cert_margin: np.ndarray  # (B,) the epoch ends when a point has moved more than this
@@ -447,14 +447,14 @@ def new_state(models: Sequence[WorldModel], topo: Topology) -> State:
         pair_mirror=np.full(int(topo.w_pcap[-1]), -1, dtype=np.int64),
         pair_free=np.full(int(topo.w_pcap[-1]), -1, dtype=np.int64),
         stamp=np.zeros(len(models), dtype=np.int64),
-        cert=np.full(int(topo.w_pcap[-1]), -1, dtype=np.int64),
+        cert=np.full(int(topo.w_pcap[-1]), -1.0),
         cert_c=np.zeros((int(topo.w_pcap[-1]), CERT_C, 3), dtype=np.int64),
         cert_nc=np.zeros(int(topo.w_pcap[-1]), dtype=np.int64),
         sweep_order=np.arange(topo.surf_cells.shape[0])
         - np.repeat(topo.obj_surf[:-1], np.diff(topo.obj_surf)),
         sweep_keys=z(topo.surf_cells.shape[0]),
         sweep_cand=np.zeros(topo.surf_cells.shape[0], dtype=np.int64),
-        cert_epoch=np.zeros(len(models), dtype=np.int64),
+        cert_bound=np.zeros(len(models)),
         cert_pos=pos.copy(),
         cert_moved=np.zeros(len(models)),
         cert_margin=np.full(len(models), CERT_MARGIN),
