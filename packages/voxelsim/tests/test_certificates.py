@@ -121,8 +121,7 @@ def test_collinear_corner_is_never_certified():
 def test_an_open_corner_can_only_pass_through_c_zero(corners, t, off, D, seed):
     """A corner clear of the box but with a small ``_c_clearance`` (near the line through TL
     and BR: the far corner of a diagonal neighbour) is certified with an exact ``c == 0``
-    check left open:
-    under every allowed motion, ``_inside`` must equal that check."""
+    check left open: under every allowed motion, ``_inside`` must equal that check."""
     quad = np.array(corners) + np.array([[0, 0.1], [0.1, 0.1], [0, 0], [0.1, 0]])  # TL TR BL BR
     tl, br = quad[0], quad[3]
     p = tl + t * (br - tl) + np.array([off, -off])  # on or near the diagonal's line
@@ -190,7 +189,7 @@ def test_the_motion_bound_never_falls_short_of_the_motion(seed):
         sim = vs.Simulator(worlds)
         sim._state.cert_margin[:] = margin
         rng = np.random.default_rng(seed)
-        seen = [[] for _ in worlds]  # (positions, bound, moved) since the last restart
+        seen = [[] for _ in worlds]  # (positions, bound, moved, ref_pos) since a restart
         checked = 0
         for _ in range(40):
             sim.step(rng.uniform(0.6, 1.6, (len(worlds), sim.max_actuators)))
@@ -219,6 +218,7 @@ def test_certificate_margin_never_changes_a_result(seed, margin):
     acts = np.random.default_rng(seed).uniform(0.6, 1.6, (40, len(worlds), normal.max_actuators))
     used = diagonal = 0
     rc = normal._topo.cell_rc
+    in_world = np.repeat(np.arange(len(worlds)), np.diff(normal._topo.w_pcap))
     for a in acts:
         verdicts = [sim.step(a) for sim in (normal, other)]
         np.testing.assert_array_equal(verdicts[0], verdicts[1])
@@ -226,7 +226,6 @@ def test_certificate_margin_never_changes_a_result(seed, margin):
             sim.reset(verdicts[0])
         st_ = normal._state
         used += int((st_.cert >= 0.0).sum())  # certified at some time
-        in_world = np.repeat(np.arange(len(worlds)), np.diff(normal._topo.w_pcap))
         live = (st_.cert >= _bound(st_)[in_world]) & (st_.cert_nc == 0)  # no corner left open
         d = np.abs(rc[st_.pairs[live, 0]] - rc[st_.pairs[live, 1]])
         diagonal += int(((d[:, 0] == 1) & (d[:, 1] == 1)).sum())

@@ -29,14 +29,14 @@ from voxelsim._jit import PROFILE, cycle_counter, jit, jit_inline, jit_parallel
 from voxelsim._lanes import NL, lanes_begin, lanes_store, length_correction, project, rk4
 
 PAIR_MARGIN = 0.04  # Verlet-list margin (simulator units) of the dynamic broad phase
-# Slack of the certificate bounds (_clear_of_box, _c_apart) for rounding: the differences of
+# Slack of the certificate bounds (_box_clearance, _c_clearance) for rounding: the differences of
 # coordinates they and the motion tracking take round to half an ulp, 1.2e-10 at 1e6, so the
 # bounds hold while every coordinate stays below 1e6 in magnitude (the task worlds span ~100)
 CERT_SLACK = 1e-9
 CERT_LIFE = 0.0025  # least motion bound growth a new certificate must cover (_contacts)
 CERT_BOUND_MAX = 1.0  # a world's motion bound restarts past this (_new_epoch)
 # Clearance beyond 2D that lets a certificate drop an open corner whose two sides stay away from
-# the other cell (_sides_clear): large against the rounding of _intersects' parameters, small
+# the other cell (_sides_clearance): large against the rounding of _intersects' parameters, small
 # against the ~0.1 by which a diagonal neighbour's far sides miss the cell
 SIDE_SLACK = 1e-3
 SWEEP_MIN = 32  # surface cells of an object above which list rebuilds sweep (_build_pairs)
@@ -103,7 +103,7 @@ def _near(boxes, a, b, m):
 def _quirk_c(px, py, tlx, tly, brx, bry):
     """``c = cross(BR - p, TL - p)``, whose exact zero makes ``_inside`` pass (EvoGym's quirk).
     One definition for ``_inside`` and ``_collinear``, which must round it alike, and for
-    ``_c_apart``'s bound."""
+    ``_c_clearance``'s bound."""
     return (brx - px) * (tly - py) - (bry - py) * (tlx - px)
 
 
@@ -357,10 +357,11 @@ def _narrow(cx, w, buf, n, until0, dmin):
         if j % 2 == 1 and li >= 0 and not contact:
             free[li] = stamp
             if sure:
-                cert[li], cert_nc[li] = until0 + dc, nc
+                until = until0 + dc
+                cert[li], cert_nc[li] = until, nc
                 m = mirror[li]
                 if m >= 0:  # its corner tests are the same ones
-                    cert[m], cert_nc[m] = until0 + dc, nc
+                    cert[m], cert_nc[m] = until, nc
                     for i in range(nc):
                         for k in range(3):
                             cert_c[m, i, k] = cert_c[li, i, k]
@@ -1033,7 +1034,7 @@ def _contacts(cx, ox, lx, w, prof, t):
     # The world's motion bound now (_new_epoch). A certificate made now with clearance Dc
     # holds while the bound stays within until0 + Dc (no point has moved more than Dc since;
     # CERT_SLACK covers the rounding of this epoch's motion); dmin makes each last for at
-    # least the margin's worth of motion.
+    # least CERT_LIFE of motion.
     moved = cert_moved[w]
     bound = cert_bound[w] + moved
     until0 = cert_bound[w] - moved - CERT_SLACK

@@ -19,7 +19,7 @@ from voxelsim._build import WorldModel
 from voxelsim._lanes import NC, NCOL, NL, PL
 
 NARROW_BUFFER = 512  # pairs collected before the narrow phase runs (it flushes when full)
-CERT_MARGIN = 0.0025  # motion (simulator units) a contact-free certificate covers (_kernels)
+CERT_MARGIN = 0.0025  # motion (simulator units) that ends a certificate epoch (_kernels)
 CERT_C = 4  # corners a certificate may leave to an exact c == 0 check (_kernels._narrow)
 # Identical worlds are stepped in lane groups of up to NL (voxelsim._lanes) when at least this
 # many share a topology: a group costs about what NL single worlds' RK4 would at half the rate,
