@@ -3,6 +3,8 @@
 import numpy as np
 import pytest
 import torch
+from hypothesis import example, given, settings
+from hypothesis import strategies as st
 
 import ppo_lite as pl
 
@@ -85,6 +87,32 @@ def test_same_padding_makes_batched_equal_alone_bit_for_bit():
         for n, p in params(alone).items():
             assert torch.equal(params(together)[n][k : k + 1], p), n
         assert alone.curves[0] == together.curves[k]
+
+
+@settings(max_examples=25)
+@given(
+    K=st.integers(1, 30),
+    pad=st.sampled_from([(3, 3), (52, 25), (106, 25), (110, 25)]),
+    seed=st.integers(0, 2**16),
+)
+@example(K=3, pad=(106, 25), seed=0)  # found on Walker bodies: bmm's one-row path depends on K
+def test_deterministic_actions_of_a_member_never_depend_on_its_batch(K, pad, seed):
+    """Evaluation acts on one observation per controller, a shape where torch's bmm rounds
+    differently for different K: the actions must still be each member's own."""
+    rng = np.random.default_rng(seed)
+    dims = [(int(rng.integers(1, 4)), int(rng.integers(1, 4))) for _ in range(K)]
+    together = trainer(dims, seed=seed, pad_to=pad)
+    obs = rng.normal(size=(K, pad[0])) * 3
+    acts = together.act(obs)
+    for k in {0, K - 1, K // 2}:
+        alone = trainer([dims[k]], seed=seed + k, pad_to=pad)
+        assert np.array_equal(alone.act(obs[k : k + 1])[0], acts[k]), k
+    with torch.no_grad():
+        batched = together._actor_critic(together._normalize(obs))[0][:, 0, :]
+    mask = together.act_mask.numpy()
+    np.testing.assert_allclose(
+        acts, np.where(mask, batched.double().numpy(), 0.0), rtol=2e-6, atol=1e-6
+    )
 
 
 def test_checkpoint_round_trip_and_errors(tmp_path):

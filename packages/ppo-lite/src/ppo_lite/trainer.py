@@ -346,8 +346,21 @@ class PopulationTrainer:
                 f"act() needs observations of shape {(self.K, self.D)}, got {raw.shape}"
             )
         with torch.no_grad():
-            mean = self._actor_critic(self._normalize(raw))[0][:, 0, :]
+            mean = self._policy_mean_one_row(self._normalize(raw))
         return torch.where(self.act_mask, mean, 0.0).double().numpy()
+
+    def _policy_mean_one_row(self, obs: torch.Tensor) -> torch.Tensor:
+        """The actor's mean ``(K, A)`` for one observation per controller ``(K, 1, D)``.
+
+        Multiply-and-sum instead of ``bmm``: with a single row, torch's bmm takes
+        matrix-vector paths whose rounding of the 64 -> A head depends on K (found with 3
+        Walker bodies: a body's evaluation returns differed at 1e-7 with its batch-mates),
+        and a controller must never depend on its batch."""
+        p = self.params
+        h = obs[:, 0, :]
+        for w, b in (("a1", "ab1"), ("a2", "ab2")):
+            h = torch.tanh((h[:, :, None] * p[w]).sum(1) + p[b][:, 0])
+        return (h[:, :, None] * p["am"]).sum(1) + p["abm"][:, 0]
 
     # ------------------------------------------------------------------ results
     def fitness(self, k: int = 0) -> float:
