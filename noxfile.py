@@ -1,8 +1,9 @@
 """Test automation for the monorepo: one virtualenv per package, so undeclared deps fail.
 
 Sessions: ``lint``, ``tests`` (per package), ``isolated`` (learncurve alone with only its
-runtime deps), ``integration`` (cross-package tests/ with everything installed) and ``bench``
-(benchmarks; not run by default). Every install uses constraints.txt, which pins torch to the
+runtime deps), ``integration`` (cross-package tests/ with everything installed), ``ray``
+(codesign's Ray backend with the ``ray`` extra) and ``bench`` (benchmarks; not run by
+default). Every install uses constraints.txt, which pins torch to the
 CPU build (a bare ``torch`` would pull a multi-GB CUDA build).
 """
 
@@ -18,7 +19,7 @@ CONSTRAINTS = str(ROOT / "constraints.txt")
 PACKAGES = sorted(p.parent.name for p in (ROOT / "packages").glob("*/pyproject.toml"))
 
 nox.options.default_venv_backend = "virtualenv"
-nox.options.sessions = ["lint", "tests", "isolated", "integration"]
+nox.options.sessions = ["lint", "tests", "isolated", "integration", "ray"]
 nox.options.error_on_missing_interpreters = True
 
 
@@ -106,6 +107,17 @@ def integration(session: nox.Session) -> None:
     """Cross-package tests in tests/: repository layout, README examples, examples/."""
     install_packages(session, PACKAGES, extras="test")
     session.run("pytest", "tests", *session.posargs)
+
+
+@nox.session
+def ray(session: nox.Session) -> None:
+    """codesign's Ray backend on a real local Ray instance: the ``ray`` extra installed, the
+    tests marked ``ray`` required (not skipped). The other sessions stay free of Ray."""
+    install_packages(session, ["codesign"], extras="test,ray")
+    session.run(
+        "pytest", "packages/codesign/tests", "-m", "ray", *session.posargs,
+        env={"CODESIGN_REQUIRE_RAY": "1"},
+    )  # fmt: skip
 
 
 @nox.session

@@ -1,16 +1,20 @@
-"""Test setup: helper modules beside the tests, and hypothesis profiles.
+"""Test setup: helper modules beside the tests, hypothesis profiles, a private cache.
 
 CI runs hypothesis derandomized so that a red build is reproducible; numba kernels need
-``deadline=None`` (the first call compiles).
+``deadline=None`` (the first call compiles). The throughput measurements that studies keep
+in the user's cache go to a folder of this test session instead (subprocesses inherit it).
 """
 
 import os
 import sys
+import tempfile
 from pathlib import Path
 
 from hypothesis import HealthCheck, settings
 
 sys.path.insert(0, str(Path(__file__).parent))  # helpers beside the tests
+
+os.environ["XDG_CACHE_HOME"] = tempfile.mkdtemp(prefix="codesign-test-cache-")
 
 settings.register_profile("default", deadline=None)
 settings.register_profile(

@@ -32,3 +32,37 @@ def exports(folder: Path) -> dict[str, str]:
         t: codesign("export", str(folder), "--table", t).stdout
         for t in ("bodies", "curves", "steps", "generations")
     }
+
+
+# A study of the TINY settings: two schedules x two seeds, two bodies of each re-evaluated.
+TINY_PLAN = """
+[base]
+task = "Walker-v0"
+budget = 5
+population = 3
+L = 4
+U = 8
+I = 2
+c_star = 12.0
+eval_interval = 2
+checkpoint_every = 4
+
+[[grid]]
+schedule = ["fixed:4", "adacontrol"]
+seed = [0, 1]
+
+[reevaluate]
+iterations = 6
+top = 0.4
+"""
+TINY_RUNS = [
+    "Walker-v0-fixed4-seed0",
+    "Walker-v0-fixed4-seed1",
+    "Walker-v0-adacontrol-seed0",
+    "Walker-v0-adacontrol-seed1",
+]
+
+
+def study_exports(folder: Path) -> dict[str, dict[str, str]]:
+    """Every run's CSV exports, by run name."""
+    return {run.name: exports(run) for run in sorted((folder / "runs").iterdir())}

@@ -43,7 +43,13 @@ class RunData:
 
     @property
     def group(self) -> tuple[str, str]:
-        return (self.config.task, self.config.schedule)
+        """(task, schedule label): AdaControl runs with another threshold than the paper's
+        1.1 form their own group (a threshold sweep), e.g. ``adacontrol r_thr=1.04``."""
+        cfg = self.config
+        label = cfg.schedule
+        if cfg.schedule == "adacontrol" and cfg.r_thr != RunConfig.r_thr:
+            label = f"adacontrol r_thr={cfg.r_thr:g}"
+        return (cfg.task, label)
 
     def true_potential(self, body: int) -> float:
         r = self.reeval.get(body)

@@ -36,6 +36,13 @@ RUN_OPTIONS = {
 }
 
 
+def _wide_console():
+    """A rich console; off a terminal wide enough that run names are not cut."""
+    from rich.console import Console
+
+    return Console() if sys.stdout.isatty() else Console(width=200)
+
+
 def _workers(value: int | None) -> int:
     return int(value) if value else (os.cpu_count() or 1)
 
@@ -209,12 +216,18 @@ def reevaluate(folder, iterations, top, all_bodies, body_ids, workers, quiet, lo
 @main.command()
 @click.argument("folder", type=click.Path(file_okay=False))
 def show(folder) -> None:
-    """Summary of a run folder: progress, best body, schedule state."""
+    """Summary of a run folder (progress, best body, schedule state), or of a study folder
+    (as `codesign study show`)."""
     from rich.console import Console
 
     from codesign.inspect_run import show as show_run
+    from codesign.inspect_run import show_study
+    from codesign.study import is_study
 
     try:
+        if is_study(folder):
+            show_study(folder, _wide_console())
+            return
         with RunStore.open(folder) as store:
             show_run(store, Console())
     except EXPECTED as exc:
@@ -314,3 +327,210 @@ def render(folder, body_id, best, iterations, out, top, every) -> None:
         f"body {info['body']} ({info['kind']} controller, {info['budget']} iterations): "
         f"return {info['return']:.3f} over {info['steps']} steps -> {out}"
     )
+
+
+class _StudyGroup(click.Group):
+    """``codesign study PLAN.toml ...`` starts a study; ``study resume|show DIR`` act on one."""
+
+    def parse_args(self, ctx, args):
+        if args and args[0] not in self.commands and args[0] not in ("--help", "-h"):
+            args = ["start", *args]
+        return super().parse_args(ctx, args)
+
+
+@main.group(cls=_StudyGroup)
+def study() -> None:
+    """A whole experiment grid: every cell of a plan as a run folder under DIR/runs/, all
+    runs sharing one pool of workers (this machine, or a Ray cluster).
+
+    \b
+    codesign study PLAN.toml --out DIR     start (or --plan paper|reduced)
+    codesign study resume DIR              continue after a crash or kill -9
+    codesign study show DIR                a table of the runs and the study's progress
+    """
+
+
+def _backend_options(f):
+    f = click.option(
+        "--in-flight",
+        type=click.IntRange(min=1),
+        default=None,
+        help="Runs open at once (default: twice the workers, at least 2).",
+    )(f)
+    f = click.option(
+        "--address",
+        default=None,
+        help="Ray: HOST:PORT of an existing cluster's head (default: a local Ray instance).",
+    )(f)
+    f = click.option(
+        "--backend",
+        type=click.Choice(["local", "ray"]),
+        default="local",
+        show_default=True,
+        help="local: worker processes on this machine; ray: Ray tasks (pip install "
+        '"codesign[ray]").',
+    )(f)
+    return _progress_options(f)
+
+
+def _study_plan(plan_file, plan_name):
+    from codesign import plan as plans
+
+    if plan_file and plan_name:
+        raise click.UsageError("give a PLAN file or --plan NAME, not both")
+    if not plan_file and not plan_name:
+        raise click.UsageError("give a PLAN file or --plan paper|reduced")
+    return plans.load(plan_file) if plan_file else plans.builtin(plan_name)
+
+
+@study.command("start", hidden=True)
+@click.argument("plan_file", required=False, type=click.Path(dir_okay=False))
+@click.option("--plan", "plan_name", help="A built-in plan: paper or reduced.")
+@click.option("--out", type=click.Path(file_okay=False), help="Study folder (must not exist).")
+@click.option(
+    "--write-plan",
+    type=click.Path(dir_okay=False),
+    help="Write the plan as TOML to this file (to edit) and stop.",
+)
+@click.option("--dry-run", is_flag=True, help="Print the runs and the work they need; run none.")
+@_backend_options
+def study_start(plan_file, plan_name, out, write_plan, dry_run, backend, address, in_flight,
+                workers, quiet, log) -> None:  # fmt: skip
+    """Start a study from a plan."""
+    from codesign import plan as plans
+    from codesign import study as studies
+
+    try:
+        plan = _study_plan(plan_file, plan_name)
+        if write_plan:
+            Path(write_plan).write_text(plans.to_toml(plan))
+            click.echo(f"plan {plan.name}: {len(plan.cells())} runs -> {write_plan}")
+            return
+        if dry_run:
+            _print_estimate(plan, workers, quiet)
+            return
+        if not out:
+            raise click.UsageError("give --out DIR (the study folder)")
+        if Path(out).exists() and (not Path(out).is_dir() or any(Path(out).iterdir())):
+            studies.create(out, plan)  # raises the clear error
+        pool = _pool(backend, workers, address)
+    except EXPECTED as exc:
+        _fail(exc)
+    with pool:
+        studies.create(out, plan)
+        _run_study(out, pool, in_flight, quiet, log)
+
+
+def _pool(backend, workers, address):
+    from codesign.pool import make_pool
+
+    return make_pool(backend, workers, address)
+
+
+def _print_estimate(plan, workers, quiet, statuses=None) -> float:
+    """The runs, their body-iterations and the core-hours they need on this machine."""
+    from codesign import study as studies
+    from codesign import throughput as tp
+    from codesign.study_progress import hours
+
+    cells = plan.cells()
+    tasks = sorted({c.config.task for c in cells})
+    per_task = {}
+    for task in tasks:
+        per_task[task] = tp.throughput(
+            task,
+            on_measure=lambda t: click.echo(
+                f"measuring this machine's training speed on {t} (the first time also compiles"
+                " the engine, about a minute)...",
+                err=True,
+            ),
+        )
+    total_low = total_high = seconds = 0.0
+    lines = []
+    for cell in cells:
+        work = studies.run_work(cell.config, plan.reevaluate)
+        cost = per_task[cell.config.task].body_iteration_seconds(
+            cell.config.eval_interval, cell.config.checkpoint_every
+        )
+        total_low += work.low
+        total_high += work.high
+        seconds += work.high * cost
+        amount = f"{work.high:,}" if work.exact else f"{work.low:,}-{work.high:,}"
+        lines.append(f"  {cell.name:<48} {amount:>22}  {work.high * cost / 3600:8.2f}")
+    n = workers or os.cpu_count() or 1
+    if not quiet:
+        click.echo(f"{'run':<50} {'PPO body-iterations':>22}  core-hours")
+        click.echo("\n".join(lines))
+    measured = "; ".join(
+        f"{t} {per_task[t].iteration_seconds:.3f} s per PPO iteration and "
+        f"{per_task[t].evaluation_seconds:.3f} s per evaluation episode of one body on one core"
+        f" (measured {per_task[t].measured})"
+        for t in tasks
+    )
+    click.echo(
+        f"{plan.name}: {len(cells)} runs, {total_low:,.0f}-{total_high:,.0f} PPO "
+        f"body-iterations (adaptive schedules between their bounds); at most "
+        f"{seconds / 3600:,.1f} core-hours, {hours(seconds / n)} on {n} workers. "
+        f"Speed here: {measured}."
+    )
+    return seconds
+
+
+def _run_study(folder, pool, in_flight, quiet, log) -> None:
+    from codesign import study as studies
+    from codesign.study_progress import study_reporter
+
+    plan = studies.load(folder)
+    _print_estimate(plan, pool.workers, quiet=True)
+    reporter = study_reporter("quiet" if quiet else log)
+    try:
+        summary = studies.execute(folder, pool, reporter, in_flight)
+    except EXPECTED as exc:
+        _fail(exc)
+    except KeyboardInterrupt:
+        click.echo(
+            f"\ninterrupted: everything committed is kept; continue with `codesign study "
+            f"resume {folder}`",
+            err=True,
+        )
+        os._exit(130)  # run threads and workers end with the process
+    done = sum(s.finished for s in summary.runs)
+    click.echo(
+        f"study {folder}: {done}/{len(summary.runs)} runs finished"
+        + (f", {len(summary.failures)} failed" if summary.failures else "")
+        + f" (codesign study show {folder}; codesign report {folder})"
+    )
+    for name, message in summary.failures.items():
+        click.echo(f"  {name}: {message}", err=True)
+    if summary.failures:
+        sys.exit(1)
+
+
+@study.command("resume")
+@click.argument("folder", type=click.Path(file_okay=False))
+@_backend_options
+def study_resume(folder, backend, address, in_flight, workers, quiet, log) -> None:
+    """Continue a study (after a crash, Ctrl-C or kill -9) with its stored plan; any backend
+    and any number of workers give the same results."""
+    from codesign import study as studies
+
+    try:
+        studies.load(folder)
+        pool = _pool(backend, workers, address)
+    except EXPECTED as exc:
+        _fail(exc)
+    with pool:
+        _run_study(folder, pool, in_flight, quiet, log)
+
+
+@study.command("show")
+@click.argument("folder", type=click.Path(file_okay=False))
+def study_show(folder) -> None:
+    """A table of the study's runs (state, bodies, PPO iterations, best fitness) and its
+    total progress."""
+    from codesign.inspect_run import show_study
+
+    try:
+        show_study(folder, _wide_console())
+    except EXPECTED as exc:
+        _fail(exc)

@@ -218,3 +218,55 @@ def export(store: RunStore, table: str) -> str:
     else:
         raise ValueError(f"unknown table {table!r}; choose one of {', '.join(EXPORT_TABLES)}")
     return out.getvalue()
+
+
+def show_study(folder, console) -> None:
+    """Print a study's runs (state, bodies, PPO iterations, best fitness, remaining time) and
+    its total progress, from the run stores alone (read only)."""
+    import os
+
+    from rich.table import Table
+
+    from codesign import study as studies
+    from codesign import throughput as tp
+    from codesign.study_progress import hours
+
+    runs = studies.statuses(folder)
+    table = Table(title=f"study {folder}")
+    for col in ("run", "state", "bodies", "generations", "PPO iterations", "best fitness",
+                "body-iterations", "eta (1 core)"):  # fmt: skip
+        table.add_column(col, justify="left" if col in ("run", "state") else "right")
+    remaining_seconds = 0.0
+    unknown = False
+    for r in runs:
+        cost = tp.known(r.config.task)
+        left = max(r.expected() - r.body_iterations, 0.0)
+        if cost is None:
+            eta, unknown = "?", unknown or left > 0
+        else:
+            seconds = left * cost.body_iteration_seconds(
+                r.config.eval_interval, r.config.checkpoint_every
+            )
+            remaining_seconds += seconds
+            eta = "" if left == 0 else ("<= " if not r.work.exact else "") + hours(seconds)
+        best = f"{r.best_fitness:.4f}" if math.isfinite(r.best_fitness) else ""
+        expected = f"{'~' if not r.work.exact and not r.finished else ''}{r.expected():,.0f}"
+        table.add_row(
+            r.name,
+            r.state,
+            f"{r.evaluations}/{r.config.budget}",
+            str(r.generations),
+            f"{r.cumulative_iterations:,}",
+            best,
+            f"{r.body_iterations:,} / {expected}",
+            eta,
+        )
+    console.print(table)
+    done = sum(r.body_iterations for r in runs)
+    expected = sum(r.expected() for r in runs)
+    workers = os.cpu_count() or 1
+    eta = "unknown (no speed measured here yet)" if unknown else hours(remaining_seconds / workers)
+    console.print(
+        f"{sum(r.finished for r in runs)}/{len(runs)} runs finished; {done:,} of ~{expected:,.0f}"
+        f" PPO body-iterations ({done / max(expected, 1):.0%}); eta on {workers} cores: {eta}"
+    )

@@ -15,6 +15,7 @@ from pathlib import Path
 import numpy as np
 
 from codesign import analysis as an
+from codesign.store import StoreError
 
 
 @dataclass
@@ -373,11 +374,27 @@ def cow(runs, groups, colors, out) -> Section:
     return sec
 
 
+def expand_studies(folders: Sequence) -> list[Path]:
+    """Run folders, with every study folder replaced by its run folders (in plan order)."""
+    from codesign import study
+
+    out: list[Path] = []
+    for folder in folders:
+        if study.is_study(folder):
+            runs = study.run_folders(folder)
+            if not runs:
+                raise StoreError(f"study {folder} has no run with results yet")
+            out.extend(runs)
+        else:
+            out.append(Path(folder))
+    return out
+
+
 def build(folders: Sequence, out: str | Path) -> Path:
     """Write the figures and ``report.md`` for ``folders`` into ``out``; returns the md path."""
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
-    runs = [an.load(f) for f in folders]
+    runs = [an.load(f) for f in expand_studies(folders)]
     groups = an.group_runs(runs)
     colors = _colors(groups)
     import warnings

@@ -74,22 +74,33 @@ class RunSummary:
     finished: bool
 
 
-def start(folder, config: RunConfig, workers: int, reporter) -> RunSummary:
-    """Create a run folder and run it to the end."""
+def start(folder, config: RunConfig, workers: int, reporter, pool=None) -> RunSummary:
+    """Create a run folder and run it to the end (on ``pool``, a study's shared
+    :class:`~codesign.pool.PoolClient`, if given; else on ``workers`` processes of its own)."""
     store = RunStore.create(folder, config.validate(), __version__)
     store.lock()
-    return _execute(store, workers, reporter, resumed=False)
+    return _execute(store, workers, reporter, resumed=False, pool=pool)
 
 
-def resume(folder, workers: int, reporter) -> RunSummary:
+def resume(folder, workers: int, reporter, pool=None) -> RunSummary:
     """Continue a run folder (killed at any moment) with its stored config."""
     store = RunStore.open(folder)
     store.lock()
     store.remove_orphan_files()
-    return _execute(store, workers, reporter, resumed=True)
+    return _execute(store, workers, reporter, resumed=True, pool=pool)
 
 
-def _execute(store: RunStore, workers: int, reporter, resumed: bool) -> RunSummary:
+@contextmanager
+def _executor(pool, workers: int):
+    """The study's pool client, or this run's own workers (closed on exit)."""
+    if pool is not None:
+        yield pool
+    else:
+        with executor(workers) as ex:
+            yield ex
+
+
+def _execute(store: RunStore, workers: int, reporter, resumed: bool, pool=None) -> RunSummary:
     cfg = store.config
     stored = store.generations()
     done_evals = max((g["evaluations"] for g in stored.values()), default=0)
@@ -100,7 +111,7 @@ def _execute(store: RunStore, workers: int, reporter, resumed: bool) -> RunSumma
     best: tuple[float, int | None] = (-math.inf, None)
     try:
         # never more processes than bodies a segment can hold
-        with _logged_errors(store), executor(min(workers, cfg.population)) as ex:
+        with _logged_errors(store), _executor(pool, min(workers, cfg.population)) as ex:
             trainer = StoredTrainer(store, "run", ex, reporter)
             while not pop.done:
                 store.add_bodies(pop.members)
@@ -165,7 +176,13 @@ def choose_bodies(store: RunStore, top: float | None, ids: list[int] | None) -> 
 
 
 def reevaluate(
-    folder, iterations: int | None, top: float | None, ids: list[int] | None, workers, reporter
+    folder,
+    iterations: int | None,
+    top: float | None,
+    ids: list[int] | None,
+    workers,
+    reporter,
+    pool=None,
 ) -> list[dict]:
     """Retrain chosen bodies from scratch for ``iterations`` (strong control) and store their
     fitness, fitted true potential A and MI alpha; resumable like a run."""
@@ -189,7 +206,7 @@ def reevaluate(
         reporter.message(
             f"re-evaluating {len(chosen)} bodies for {iterations} iterations: {chosen}"
         )
-        with _logged_errors(store), executor(min(workers, len(chosen))) as ex:
+        with _logged_errors(store), _executor(pool, min(workers, len(chosen))) as ex:
             trainer = StoredTrainer(store, "reeval", ex, reporter, bodies)
             trainer.train(chosen, iterations)
         its, rets = zip(*(trainer.curve(b) for b in chosen), strict=True)

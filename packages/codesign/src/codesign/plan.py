@@ -1,0 +1,303 @@
+"""Study plans: a base config, grids over any run setting, and a re-evaluation step.
+
+A plan is read from TOML (``[base]``, one or more ``[[grid]]``, optional ``[reevaluate]``) or
+taken from the built-in ``paper`` and ``reduced`` plans. Its cells are ordinary
+:class:`RunConfig` objects; a cell that two grids produce is one run. Each cell's folder name
+says its settings: task, schedule, every other setting that differs from the base, seed.
+"""
+
+from __future__ import annotations
+
+import itertools
+import math
+import tomllib
+from dataclasses import dataclass, field, fields
+from pathlib import Path
+from typing import Any
+
+from codesign.config import ConfigError, RunConfig, normalise_task, preset
+
+PLAN_KEYS = ("base", "grid", "reevaluate", "study")
+REEVALUATE_KEYS = ("iterations", "top", "all")
+STUDY_KEYS = ("name",)
+RUN_FIELDS = tuple(f.name for f in fields(RunConfig))
+
+
+@dataclass(frozen=True)
+class Reevaluation:
+    """Strong-control re-evaluation of every run when it finishes."""
+
+    iterations: int
+    """Training budget of each re-evaluated body (the paper: 3000)."""
+    top: float | None = 0.05
+    """Fraction of bodies by final fitness; ``None`` re-evaluates every body."""
+
+
+@dataclass(frozen=True)
+class Cell:
+    """One run of a study: its folder name under ``runs/`` and its config."""
+
+    name: str
+    config: RunConfig
+
+
+@dataclass(frozen=True)
+class StudyPlan:
+    """A study: ``base`` settings, ``grids`` (each a product of lists), a re-evaluation."""
+
+    base: dict[str, Any]
+    grids: tuple[dict[str, tuple], ...]
+    reevaluate: Reevaluation | None = None
+    name: str = "study"
+    notes: str = field(default="", compare=False)
+
+    def base_config(self) -> RunConfig:
+        values = dict(self.base)
+        cfg = preset(str(values.pop("preset"))) if "preset" in values else RunConfig()
+        if "task" in values:
+            values["task"] = normalise_task(str(values["task"]))
+        return RunConfig.from_mapping(values, cfg)
+
+    def cells(self) -> list[Cell]:
+        """Every distinct run, in plan order; configs validated; names unique."""
+        base = self.base_config()
+        seen: dict[str, Cell] = {}
+        order: list[Cell] = []
+        for index, grid in enumerate(self.grids, start=1):
+            keys = list(grid)
+            for combo in itertools.product(*(grid[k] for k in keys)):
+                values = dict(zip(keys, combo, strict=True))
+                if "task" in values:
+                    values["task"] = normalise_task(str(values["task"]))
+                try:
+                    cfg = RunConfig.from_mapping(values, base).validate()
+                except ConfigError as exc:
+                    shown = ", ".join(f"{k}={v!r}" for k, v in values.items())
+                    raise ConfigError(f"grid {index} cell ({shown}): {exc}") from None
+                name = cell_name(cfg, base)
+                if name in seen:
+                    if seen[name].config != cfg:  # two configs, one name: never silently merge
+                        raise ConfigError(f"two different runs would share the name {name!r}")
+                    continue
+                seen[name] = Cell(name, cfg)
+                order.append(seen[name])
+        return order
+
+
+def _value_text(value: Any) -> str:
+    if isinstance(value, float):
+        return f"{value:g}" if float(f"{value:g}") == value else repr(value)
+    return str(value).replace(":", "")
+
+
+def cell_name(cfg: RunConfig, base: RunConfig) -> str:
+    """``<task>-<schedule>[-<field><value>...]-seed<seed>``: the fields that differ from the
+    base config (other than task, schedule, seed), in field order."""
+    parts = [cfg.task, cfg.schedule.replace(":", "")]
+    for name in RUN_FIELDS:
+        if name in ("task", "schedule", "seed"):
+            continue
+        value = getattr(cfg, name)
+        if value != getattr(base, name):
+            parts.append(f"{name}{_value_text(value)}")
+    parts.append(f"seed{cfg.seed}")
+    return "-".join(parts)
+
+
+def _scalar(where: str, key: str, value: Any) -> Any:
+    if isinstance(value, (list, dict)):
+        raise ConfigError(f"{where}: {key} must be a single value, got {value!r}")
+    return value
+
+
+def from_mapping(data: dict[str, Any], source: str = "plan") -> StudyPlan:
+    """A plan from parsed TOML; every problem is one :class:`ConfigError` naming it."""
+    unknown = sorted(set(data) - set(PLAN_KEYS))
+    if unknown:
+        raise ConfigError(
+            f"{source}: unknown section(s) {', '.join(unknown)}; a plan has "
+            "[base], [[grid]], [reevaluate] and [study]"
+        )
+    base = data.get("base", {})
+    if not isinstance(base, dict):
+        raise ConfigError(f"{source}: [base] must be a table of settings")
+    for key in base:
+        if key != "preset" and key not in RUN_FIELDS:
+            raise ConfigError(f"{source}: [base] has unknown setting {key!r}")
+        _scalar(f"{source} [base]", key, base[key])
+    grids_in = data.get("grid")
+    if not grids_in:
+        raise ConfigError(f"{source}: no [[grid]]; a study needs at least one grid of runs")
+    if isinstance(grids_in, dict):
+        grids_in = [grids_in]
+    grids = []
+    for index, grid in enumerate(grids_in, start=1):
+        if not isinstance(grid, dict) or not grid:
+            raise ConfigError(f"{source}: grid {index} is empty; give at least one setting")
+        out = {}
+        for key, values in grid.items():
+            if key not in RUN_FIELDS:
+                raise ConfigError(
+                    f"{source}: grid {index} varies {key!r}, which is not a run setting "
+                    f"(settings: {', '.join(RUN_FIELDS)})"
+                )
+            values = values if isinstance(values, list) else [values]
+            if not values:
+                raise ConfigError(f"{source}: grid {index} has an empty list for {key!r}")
+            out[key] = tuple(values)
+        grids.append(out)
+    reeval = None
+    if "reevaluate" in data:
+        table = data["reevaluate"]
+        unknown = sorted(set(table) - set(REEVALUATE_KEYS))
+        if unknown:
+            raise ConfigError(
+                f"{source}: [reevaluate] has unknown key(s) {', '.join(unknown)}; "
+                "use iterations, top or all"
+            )
+        iterations = table.get("iterations")
+        if not isinstance(iterations, int) or isinstance(iterations, bool) or iterations < 1:
+            raise ConfigError(f"{source}: [reevaluate] iterations must be an integer >= 1")
+        every = table.get("all", False)
+        if "top" in table and every:
+            raise ConfigError(f"{source}: [reevaluate] takes top or all = true, not both")
+        top = table.get("top", 0.05)
+        if not every and not (isinstance(top, (int, float)) and 0 < top <= 1):
+            raise ConfigError(f"{source}: [reevaluate] top must be a fraction in (0, 1]")
+        reeval = Reevaluation(iterations, None if every else float(top))
+    study = data.get("study", {})
+    unknown = sorted(set(study) - set(STUDY_KEYS))
+    if unknown:
+        raise ConfigError(f"{source}: [study] has unknown key(s) {', '.join(unknown)}")
+    plan = StudyPlan(dict(base), tuple(grids), reeval, str(study.get("name", "study")))
+    plan.cells()  # every cell must be a valid run before anything starts
+    return plan
+
+
+def load(path: str | Path) -> StudyPlan:
+    """A plan from a TOML file."""
+    try:
+        with open(path, "rb") as f:
+            data = tomllib.load(f)
+    except FileNotFoundError:
+        raise ConfigError(f"plan file {path} does not exist") from None
+    except IsADirectoryError:
+        raise ConfigError(f"plan file {path} is a folder") from None
+    except tomllib.TOMLDecodeError as exc:
+        raise ConfigError(f"plan file {path} is not valid TOML: {exc}") from None
+    return from_mapping(data, str(path))
+
+
+def _toml_value(value: Any) -> str:
+    if isinstance(value, bool):
+        return "true" if value else "false"
+    if isinstance(value, (int, float)):
+        if isinstance(value, float) and not math.isfinite(value):
+            raise ValueError(f"cannot write {value} to TOML")
+        return repr(value)
+    if isinstance(value, (list, tuple)):
+        return "[" + ", ".join(_toml_value(v) for v in value) + "]"
+    text = str(value).replace("\\", "\\\\").replace('"', '\\"')
+    return f'"{text}"'
+
+
+def to_toml(plan: StudyPlan) -> str:
+    """The plan as TOML that :func:`load` reads back to an equal plan."""
+    lines = []
+    if plan.notes:
+        lines += [f"# {line}".rstrip() for line in plan.notes.strip().splitlines()] + [""]
+    lines += ["[study]", f"name = {_toml_value(plan.name)}", "", "[base]"]
+    lines += [f"{k} = {_toml_value(v)}" for k, v in plan.base.items()]
+    for grid in plan.grids:
+        lines += ["", "[[grid]]"]
+        lines += [f"{k} = {_toml_value(list(v))}" for k, v in grid.items()]
+    if plan.reevaluate is not None:
+        lines += ["", "[reevaluate]", f"iterations = {plan.reevaluate.iterations}"]
+        if plan.reevaluate.top is None:
+            lines.append("all = true")
+        else:
+            lines.append(f"top = {plan.reevaluate.top!r}")
+    return "\n".join(lines) + "\n"
+
+
+PAPER_TASKS = ["Carrier-v0", "Pusher-v0", "BridgeWalker-v0"]
+THRESHOLDS = [1.04, 1.07, 1.1, 1.13, 1.16, 1.2]
+
+
+def _paper() -> StudyPlan:
+    schedules = [f"fixed:{c}" for c in (200, 500, 1000, 2000, 3000)]
+    return StudyPlan(
+        base={"preset": "paper"},
+        grids=(
+            {
+                "task": tuple(PAPER_TASKS),
+                "schedule": (*schedules, "adacontrol", "fitcontrol:0.1"),
+                "seed": (0, 1, 2, 3, 4),
+            },
+            {
+                "task": tuple(PAPER_TASKS),
+                "schedule": ("adacontrol",),
+                "r_thr": tuple(THRESHOLDS),
+                "seed": (0,),
+            },
+        ),
+        reevaluate=Reevaluation(3000, 0.05),
+        name="paper",
+        notes="The paper's grid: 3 tasks x 7 schedules x 5 seeds, a threshold sweep of\n"
+        "AdaControl (seed 0), every run re-evaluated with 3000 iterations (top 5 %).\n"
+        "About 10^8 PPO body-iterations: see `codesign study --plan paper --dry-run`.",
+    )
+
+
+# The paper's budgets divided by 20: C* 3000 -> 150, L 500 -> 25, U 2000 -> 100, I 100 -> 5,
+# fixed levels {200, 500, 1000, 2000, 3000} -> {10, 25, 50, 100, 150}, FitControl's
+# increments 100 -> 5 between 25 and 100, re-evaluation 3000 -> 150 (= C*), a curve point
+# every 5 iterations (the paper: 50, i.e. L / 10 -> L / 5). Every ratio the method looks at
+# (C / C*, L / U, I / L, the weak levels against the strong one) is the paper's.
+REDUCED_SCALE = 20
+
+
+def _reduced() -> StudyPlan:
+    scale = REDUCED_SCALE
+    schedules = [f"fixed:{c // scale}" for c in (200, 500, 1000, 2000, 3000)]
+    return StudyPlan(
+        base={
+            "task": "Walker-v0",
+            "budget": 30,
+            "population": 10,
+            "L": 500 // scale,
+            "U": 2000 // scale,
+            "I": 100 // scale,
+            "c_star": 3000.0 / scale,
+            "fit_increment": 100 // scale,
+            "fit_min": 500 // scale,
+            "fit_max": 2000 // scale,
+            "eval_interval": 5,
+            "checkpoint_every": 10,
+            "reevaluate_iterations": 3000 // scale,
+        },
+        grids=(
+            {"schedule": (*schedules, "adacontrol", "fitcontrol:0.05"), "seed": (0, 1, 2)},
+            {"schedule": ("adacontrol",), "r_thr": tuple(THRESHOLDS), "seed": (0,)},
+        ),
+        reevaluate=Reevaluation(3000 // scale, 0.25),
+        name="reduced",
+        notes="The paper's grid shape at 1/20 of its training budgets, on Walker-v0, sized\n"
+        "to finish in about two hours on a 2-core machine: C* 150, L 25, U 100, I 5, fixed\n"
+        "C in {10, 25, 50, 100, 150}, FitControl 25..100 by 5, re-evaluation with 150\n"
+        "iterations (top 25 %). 30 bodies per run (population 10), seeds 0-2, and the\n"
+        "threshold sweep on seed 0. Walker-v0 because its learning curves rise within 150\n"
+        "iterations, where the paper's tasks barely start: the questions are about C / C*.",
+    )
+
+
+BUILTIN = {"paper": _paper, "reduced": _reduced}
+
+
+def builtin(name: str) -> StudyPlan:
+    """A built-in plan: ``paper`` or ``reduced``."""
+    if name not in BUILTIN:
+        raise ConfigError(f"unknown plan {name!r}; choose one of {', '.join(BUILTIN)}")
+    plan = BUILTIN[name]()
+    plan.cells()
+    return plan

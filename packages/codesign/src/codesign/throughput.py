@@ -1,0 +1,129 @@
+"""This machine's training throughput per task, measured once and kept in the user's cache.
+
+A study's estimate of core-hours needs the seconds one core spends on one PPO iteration of
+one body and on one evaluation episode. Both are measured in a spawned single-threaded
+process, as a worker runs (which also compiles the engine there once, so the study's workers
+start from numba's cache), on four random bodies, and stored in
+``$XDG_CACHE_HOME/codesign/throughput.json`` (default ``~/.cache``) with the date.
+"""
+
+from __future__ import annotations
+
+import datetime as dt
+import json
+import multiprocessing as mp
+import os
+import time
+from dataclasses import asdict, dataclass
+from pathlib import Path
+
+from codesign.workers import one_thread_environment
+
+MEASURE_BODIES = 4
+MEASURE_ITERATIONS = 3
+
+
+def cache_path() -> Path:
+    root = os.environ.get("XDG_CACHE_HOME") or os.path.join(os.path.expanduser("~"), ".cache")
+    return Path(root) / "codesign" / "throughput.json"
+
+
+@dataclass(frozen=True)
+class Throughput:
+    """Seconds on one core for one body: a PPO iteration, and an evaluation episode."""
+
+    task: str
+    iteration_seconds: float
+    evaluation_seconds: float
+    measured: str  # ISO date of the measurement
+
+    def body_iteration_seconds(self, eval_interval: int, checkpoint_every: int) -> float:
+        """One body-iteration of a run, evaluations included: a curve point every
+        ``eval_interval`` iterations and an evaluation episode after every segment."""
+        evals_per_iteration = 1.0 / eval_interval + 1.0 / checkpoint_every
+        return self.iteration_seconds + self.evaluation_seconds * evals_per_iteration
+
+
+def _measure(task: str) -> dict:
+    """In a worker process: time PPO iterations and evaluation episodes of random bodies."""
+    import numba
+    import numpy as np
+    import torch
+
+    import morph_evolve as me
+    import ppo_lite as pl
+    import voxelgym
+    from codesign.training import evaluation_episode
+
+    numba.set_num_threads(1)
+    torch.set_num_threads(1)
+    rng = np.random.default_rng(0)
+    bodies = [me.sample_body((5, 5), rng) for _ in range(MEASURE_BODIES)]
+    cfg = pl.PPOConfig(eval_interval=10**9, action_shift=True)
+    pad = voxelgym.max_dims(task)
+
+    def build():
+        env = voxelgym.VoxelVectorEnv(
+            [b for b in bodies for _ in range(cfg.num_envs)], task, action_shift=True, pad_to=pad
+        )
+        eval_env = voxelgym.VoxelVectorEnv(bodies, task, action_shift=True, pad_to=pad)
+        return pl.PopulationTrainer(env, eval_env, len(bodies), cfg), eval_env
+
+    trainer, eval_env = build()
+    trainer.train(1)  # compiles (or loads from numba's cache) outside the timing
+    evaluation_episode(trainer, eval_env)
+    t0 = time.perf_counter()
+    trainer.train(MEASURE_ITERATIONS)
+    t1 = time.perf_counter()
+    evaluation_episode(trainer, eval_env)
+    t2 = time.perf_counter()
+    return {
+        "iteration_seconds": (t1 - t0) / (MEASURE_ITERATIONS * len(bodies)),
+        "evaluation_seconds": (t2 - t1) / len(bodies),
+    }
+
+
+def measure(task: str) -> Throughput:
+    """Measure ``task`` in a spawned single-threaded process (as a study's worker runs)."""
+    ctx = mp.get_context("spawn")
+    with one_thread_environment(), ctx.Pool(1) as pool:
+        values = pool.apply(_measure, (task,))
+    return Throughput(task, measured=dt.date.today().isoformat(), **values)
+
+
+def _load_cache() -> dict:
+    try:
+        return json.loads(cache_path().read_text())
+    except (OSError, ValueError):
+        return {}
+
+
+def known(task: str) -> Throughput | None:
+    """The stored measurement of ``task``, if any."""
+    entry = _load_cache().get(task)
+    try:
+        return Throughput(**entry) if entry else None
+    except TypeError:  # written by another version
+        return None
+
+
+def throughput(task: str, on_measure=None) -> Throughput:
+    """The stored measurement of ``task``, or a new one (``on_measure(task)`` is called first,
+    e.g. to say that the engine may compile)."""
+    found = known(task)
+    if found is not None:
+        return found
+    if on_measure is not None:
+        on_measure(task)
+    found = measure(task)
+    data = _load_cache()
+    data[task] = asdict(found)
+    path = cache_path()
+    try:
+        path.parent.mkdir(parents=True, exist_ok=True)
+        tmp = path.with_suffix(".tmp")
+        tmp.write_text(json.dumps(data, indent=1, sort_keys=True))
+        tmp.replace(path)
+    except OSError:
+        pass  # a read-only cache only costs a new measurement next time
+    return found
