@@ -23,6 +23,8 @@ def run_cli(*args):
         (["--r-thr", "0"], "r_thr must be > 0"),
         (["--budget", "5", "--population", "25"], "must be at least the population"),
         (["--preset", "quick", "--schedule", "fixed:-3"], "fixed:<C>"),
+        (["--search", "morphvae", "--vae-explore", "2"], "vae_explore must be in [0, 1]"),
+        (["--search", "morphvae", "--vae-tau", "-1"], "vae_tau must be >= 0"),
     ],
 )
 def test_bad_settings(tmp_path, args, message):

@@ -73,8 +73,10 @@ def _wait_for(proc, needle, lines):
     raise AssertionError("run ended before the kill point:\n" + "".join(lines))
 
 
-def test_kill_9_and_resume_equals_an_uninterrupted_run(tmp_path):
-    args = ["--task", "Walker-v0", *TINY, "--seed", "1", "--workers", "1", "--log", "plain"]
+@pytest.mark.parametrize("search", ["ga", "morphvae"])
+def test_kill_9_and_resume_equals_an_uninterrupted_run(tmp_path, search):
+    args = ["--task", "Walker-v0", *TINY, "--seed", "1", "--workers", "1", "--log", "plain",
+            "--search", search]  # fmt: skip
     whole = tmp_path / "whole"
     codesign("run", *args, "--out", str(whole))
     folder = tmp_path / "killed"

@@ -43,12 +43,15 @@ class RunData:
 
     @property
     def group(self) -> tuple[str, str]:
-        """(task, schedule label): AdaControl runs with another threshold than the paper's
-        1.1 form their own group (a threshold sweep), e.g. ``adacontrol r_thr=1.04``."""
+        """(task, search and schedule label): AdaControl runs with another threshold than the
+        paper's 1.1 form their own group (``adacontrol r_thr=1.04``), other searches than the
+        GA are named first (``morphvae fixed:1000``)."""
         cfg = self.config
         label = cfg.schedule
         if cfg.schedule == "adacontrol" and cfg.r_thr != RunConfig.r_thr:
             label = f"adacontrol r_thr={cfg.r_thr:g}"
+        if cfg.search != "ga":
+            label = f"{cfg.search} {label}"
         return (cfg.task, label)
 
     def true_potential(self, body: int) -> float:

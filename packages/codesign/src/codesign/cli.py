@@ -33,6 +33,9 @@ RUN_OPTIONS = {
     "fit_max": "fit_max",
     "eval_interval": "eval_interval",
     "checkpoint_every": "checkpoint_every",
+    "search": "search",
+    "vae_tau": "vae_tau",
+    "vae_explore": "vae_explore",
 }
 
 
@@ -110,6 +113,15 @@ def _progress_options(f):
 @click.option("--fit-max", type=int, help="FitControl: largest budget.")
 @click.option("--eval-interval", type=int, help="PPO iterations between curve points.")
 @click.option("--checkpoint-every", type=int, help="Commit training at multiples of this.")
+@click.option(
+    "--search",
+    type=click.Choice(["ga", "morphvae"]),
+    help="Design search: EvoGym's GA (default) or MorphVAE.",
+)
+@click.option("--vae-tau", "vae_tau", type=float, help="MorphVAE: refit temperature tau.")
+@click.option(
+    "--vae-explore", "vae_explore", type=float, help="MorphVAE: share of exploration proposals."
+)
 @click.option("--config", "config_file", type=click.Path(dir_okay=False), help="TOML settings.")
 @click.option(
     "--preset", "preset_name", type=click.Choice(sorted(PRESETS)), help="Settings preset."

@@ -14,6 +14,7 @@ from pathlib import Path
 from typing import Any
 
 TASKS = ("Walker-v0", "Carrier-v0", "Pusher-v0", "BridgeWalker-v0")
+SEARCHES = ("ga", "morphvae")
 
 
 class ConfigError(ValueError):
@@ -63,6 +64,14 @@ class RunConfig:
     """GA: floor on survivors."""
     reevaluate_iterations: int = 3000
     """Default training budget of ``codesign reevaluate`` (strong control)."""
+    search: str = "ga"
+    """Design search: ``ga`` (EvoGym's GA, morph-evolve) or ``morphvae`` (morph-vae)."""
+    vae_tau: float = 1.5
+    """MorphVAE: inverse temperature of the fitness-weighted refit (0.7 in the second
+    published variant)."""
+    vae_explore: float = 0.0
+    """MorphVAE: share of exploration proposals, falling linearly over generations (0.5 in
+    the second published variant)."""
 
     @property
     def schedule_kind(self) -> str:
@@ -119,6 +128,12 @@ class RunConfig:
                 f"min_survivors must be in [1, population], got {self.min_survivors}",
             ),
             (self.reevaluate_iterations >= 1, "reevaluate_iterations must be >= 1"),
+            (
+                self.search in SEARCHES,
+                f"unknown search {self.search!r}; choose one of {', '.join(SEARCHES)}",
+            ),
+            (self.vae_tau >= 0, f"vae_tau must be >= 0, got {self.vae_tau}"),
+            (0 <= self.vae_explore <= 1, f"vae_explore must be in [0, 1], got {self.vae_explore}"),
         ]
         first = {"adacontrol": self.L, "fixed": int(arg) if kind == "fixed" else 0,
                  "fitcontrol": self.fit_min}[kind]  # fmt: skip

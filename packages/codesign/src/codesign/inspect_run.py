@@ -64,7 +64,10 @@ def show(store: RunStore, console) -> None:
     table.add_column("value")
     state = "finished" if s["finished"] else "in progress (resume with `codesign resume`)"
     rows = [
-        ("task / schedule", f"{cfg.task} / {cfg.schedule} (seed {cfg.seed})"),
+        (
+            "task / search / schedule",
+            f"{cfg.task} / {cfg.search} / {cfg.schedule} (seed {cfg.seed})",
+        ),
         ("state", state),
         ("generations committed", str(s["generations"])),
         ("bodies evaluated", f"{s['evaluated']} of {cfg.budget} (population {cfg.population})"),

@@ -40,7 +40,20 @@ def make_schedule(cfg: RunConfig):
     )
 
 
-def make_population(cfg: RunConfig) -> me.Population:
+def make_population(cfg: RunConfig):
+    """The design search a config names: the GA or MorphVAE (both ask / select / commit)."""
+    if cfg.search == "morphvae":
+        import morph_vae as mv
+
+        vae = mv.MorphVAEConfig(
+            population_size=cfg.population,
+            max_evaluations=cfg.budget,
+            tau=cfg.vae_tau,
+            explore_rate=cfg.vae_explore,
+            survival_start=cfg.survival_start,
+            min_survivors=cfg.min_survivors,
+        )
+        return mv.MorphVAESearch(vae, seed=cfg.seed)
     ga = me.GAConfig(
         population_size=cfg.population,
         max_evaluations=cfg.budget,
