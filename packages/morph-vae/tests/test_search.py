@@ -5,7 +5,6 @@ import math
 import subprocess
 import sys
 
-import morph_vae as mv
 import numpy as np
 import pytest
 import torch
@@ -13,6 +12,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 import morph_evolve as me
+import morph_vae as mv
 
 
 def rigid(members) -> list[float]:
@@ -128,10 +128,12 @@ def test_the_reconstruction_loss_falls_on_a_fixed_set():
     assert np.mean(reconstruction[-50:]) < 0.5 * marginal
 
 
-def test_the_fitness_weighted_refit_moves_the_designs_towards_fitness():
+@settings(max_examples=3)
+@given(seed=st.integers(0, 2**20))
+def test_the_fitness_weighted_refit_moves_the_designs_towards_fitness(seed):
     config = mv.MorphVAEConfig(population_size=10, max_evaluations=80, steps_first=40,
                                steps_last=80)  # fmt: skip
-    search = mv.MorphVAESearch(config, seed=1)
+    search = mv.MorphVAESearch(config, seed=seed)
     before = (search.sample(400) == 1).sum(axis=(1, 2)).mean()
     first = np.mean(rigid(search.members))
     while not search.done:

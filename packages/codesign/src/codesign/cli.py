@@ -36,6 +36,8 @@ RUN_OPTIONS = {
     "search": "search",
     "vae_tau": "vae_tau",
     "vae_explore": "vae_explore",
+    "llm_url": "llm_url",
+    "llm_model": "llm_model",
 }
 
 
@@ -115,9 +117,11 @@ def _progress_options(f):
 @click.option("--checkpoint-every", type=int, help="Commit training at multiples of this.")
 @click.option(
     "--search",
-    type=click.Choice(["ga", "morphvae"]),
-    help="Design search: EvoGym's GA (default) or MorphVAE.",
+    type=click.Choice(["ga", "morphvae", "laser"]),
+    help="Design search: EvoGym's GA (default), MorphVAE or LASeR.",
 )
+@click.option("--llm-url", help="LASeR: OpenAI-compatible base URL, e.g. http://host:8000/v1.")
+@click.option("--llm-model", help="LASeR: model name (API key from OPENAI_API_KEY).")
 @click.option("--vae-tau", "vae_tau", type=float, help="MorphVAE: refit temperature tau.")
 @click.option(
     "--vae-explore", "vae_explore", type=float, help="MorphVAE: share of exploration proposals."
@@ -251,7 +255,7 @@ def show(folder) -> None:
 @click.option("--format", "fmt", type=click.Choice(["csv"]), default="csv", show_default=True)
 @click.option(
     "--table",
-    type=click.Choice(["bodies", "curves", "steps", "generations"]),
+    type=click.Choice(["bodies", "curves", "steps", "generations", "llm"]),
     default="bodies",
     show_default=True,
 )

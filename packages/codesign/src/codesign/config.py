@@ -14,7 +14,7 @@ from pathlib import Path
 from typing import Any
 
 TASKS = ("Walker-v0", "Carrier-v0", "Pusher-v0", "BridgeWalker-v0")
-SEARCHES = ("ga", "morphvae")
+SEARCHES = ("ga", "morphvae", "laser")
 
 
 class ConfigError(ValueError):
@@ -65,13 +65,19 @@ class RunConfig:
     reevaluate_iterations: int = 3000
     """Default training budget of ``codesign reevaluate`` (strong control)."""
     search: str = "ga"
-    """Design search: ``ga`` (EvoGym's GA, morph-evolve) or ``morphvae`` (morph-vae)."""
+    """Design search: ``ga`` (EvoGym's GA, morph-evolve), ``morphvae`` (morph-vae) or
+    ``laser`` (morph-laser: GA offspring from a chat model)."""
     vae_tau: float = 1.5
     """MorphVAE: inverse temperature of the fitness-weighted refit (0.7 in the second
     published variant)."""
     vae_explore: float = 0.0
     """MorphVAE: share of exploration proposals, falling linearly over generations (0.5 in
     the second published variant)."""
+    llm_url: str = ""
+    """LASeR: base URL of an OpenAI-compatible chat endpoint (e.g. http://localhost:8000/v1);
+    the API key is read from OPENAI_API_KEY and never stored."""
+    llm_model: str = ""
+    """LASeR: the chat model's name at that endpoint."""
 
     @property
     def schedule_kind(self) -> str:
@@ -134,6 +140,10 @@ class RunConfig:
             ),
             (self.vae_tau >= 0, f"vae_tau must be >= 0, got {self.vae_tau}"),
             (0 <= self.vae_explore <= 1, f"vae_explore must be in [0, 1], got {self.vae_explore}"),
+            (
+                self.search != "laser" or (bool(self.llm_url) and bool(self.llm_model)),
+                "search laser needs --llm-url (an OpenAI-compatible endpoint) and --llm-model",
+            ),
         ]
         first = {"adacontrol": self.L, "fixed": int(arg) if kind == "fixed" else 0,
                  "fitcontrol": self.fit_min}[kind]  # fmt: skip

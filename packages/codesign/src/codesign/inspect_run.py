@@ -18,7 +18,7 @@ MATERIAL_STYLES = {
     4: "black on dodger_blue2",
     5: "black on grey30",
 }
-EXPORT_TABLES = ("bodies", "curves", "steps", "generations")
+EXPORT_TABLES = ("bodies", "curves", "steps", "generations", "llm")
 
 
 def body_text(grid: np.ndarray) -> str:
@@ -218,6 +218,11 @@ def export(store: RunStore, table: str) -> str:
                     " ".join(map(str, g["survivors"])),
                 ]
             )
+    elif table == "llm":
+        w.writerow(["call", "generation", "messages", "params", "answer", "error"])
+        for r in store.llm_calls():
+            w.writerow([r["call"], r["generation"], r["messages"], r["params"],
+                        _fmt(r["answer"]), _fmt(r["error"])])  # fmt: skip
     else:
         raise ValueError(f"unknown table {table!r}; choose one of {', '.join(EXPORT_TABLES)}")
     return out.getvalue()

@@ -17,7 +17,7 @@ import adacontrol as ac
 import learncurve as lc
 import morph_evolve as me
 from codesign import __version__
-from codesign.config import RunConfig
+from codesign.config import ConfigError, RunConfig
 from codesign.curvetrainer import StoredTrainer
 from codesign.store import RunStore, StoreError
 from codesign.workers import WorkerError, executor
@@ -40,8 +40,9 @@ def make_schedule(cfg: RunConfig):
     )
 
 
-def make_population(cfg: RunConfig):
-    """The design search a config names: the GA or MorphVAE (both ask / select / commit)."""
+def make_population(cfg: RunConfig, store: RunStore | None = None):
+    """The design search a config names: the GA, MorphVAE or LASeR (all ask / select /
+    commit). LASeR's chat calls are recorded in (and replayed from) ``store``."""
     if cfg.search == "morphvae":
         import morph_vae as mv
 
@@ -54,13 +55,47 @@ def make_population(cfg: RunConfig):
             min_survivors=cfg.min_survivors,
         )
         return mv.MorphVAESearch(vae, seed=cfg.seed)
-    ga = me.GAConfig(
+    ga = _ga_config(cfg)
+    if cfg.search == "laser":
+        import morph_laser as ml
+        from codesign.llm import RecordedChat
+
+        if store is None:
+            raise ValueError("search laser needs the run store (its chat transcript)")
+        holder: list = []
+        chat = RecordedChat(store, chat_client(cfg), lambda: holder[0].generation)
+        search = ml.LaserSearch(ga, ml.LaserConfig(cfg.task), chat, seed=cfg.seed)
+        holder.append(search)
+        return search
+    return me.Population(ga, seed=cfg.seed)
+
+
+def chat_client(cfg: RunConfig):
+    """LASeR's chat client for a config (the key comes from the environment)."""
+    import morph_laser as ml
+
+    return ml.ChatClient(cfg.llm_url, cfg.llm_model)
+
+
+def check_model(cfg: RunConfig) -> None:
+    """One clear line (a ConfigError) when LASeR's endpoint does not answer."""
+    if cfg.search != "laser":
+        return
+    import morph_laser as ml
+
+    try:
+        chat_client(cfg).check()
+    except ml.ChatError as exc:
+        raise ConfigError(str(exc)) from None
+
+
+def _ga_config(cfg: RunConfig) -> me.GAConfig:
+    return me.GAConfig(
         population_size=cfg.population,
         max_evaluations=cfg.budget,
         survival_start=cfg.survival_start,
         min_survivors=cfg.min_survivors,
     )
-    return me.Population(ga, seed=cfg.seed)
 
 
 @contextmanager
@@ -90,7 +125,8 @@ class RunSummary:
 def start(folder, config: RunConfig, workers: int, reporter, pool=None) -> RunSummary:
     """Create a run folder and run it to the end (on ``pool``, a study's shared
     :class:`~codesign.pool.PoolClient`, if given; else on ``workers`` processes of its own)."""
-    store = RunStore.create(folder, config.validate(), __version__)
+    check_model(config.validate())  # an unreachable chat model: one line, nothing written
+    store = RunStore.create(folder, config, __version__)
     store.lock()
     return _execute(store, workers, reporter, resumed=False, pool=pool)
 
@@ -98,6 +134,12 @@ def start(folder, config: RunConfig, workers: int, reporter, pool=None) -> RunSu
 def resume(folder, workers: int, reporter, pool=None) -> RunSummary:
     """Continue a run folder (killed at any moment) with its stored config."""
     store = RunStore.open(folder)
+    if store.meta("finished") != "1":
+        try:
+            check_model(store.config)
+        except ConfigError:
+            store.close()
+            raise
     store.lock()
     store.remove_orphan_files()
     return _execute(store, workers, reporter, resumed=True, pool=pool)
@@ -118,7 +160,7 @@ def _execute(store: RunStore, workers: int, reporter, resumed: bool, pool=None) 
     stored = store.generations()
     done_evals = max((g["evaluations"] for g in stored.values()), default=0)
     reporter.run_started(cfg, done_evals, resumed)
-    pop = make_population(cfg)
+    pop = make_population(cfg, store)
     schedule = make_schedule(cfg)
     gen, cumulative = 0, 0
     best: tuple[float, int | None] = (-math.inf, None)

@@ -58,7 +58,13 @@ CREATE TABLE evaluations(
 CREATE TABLE reevaluations(
     body_id INTEGER PRIMARY KEY, iterations INTEGER NOT NULL, fitness REAL,
     potential REAL, alpha REAL, status TEXT NOT NULL);
+CREATE TABLE llm_calls(
+    call INTEGER PRIMARY KEY, generation INTEGER NOT NULL, messages TEXT NOT NULL,
+    params TEXT NOT NULL, answer TEXT, error TEXT);
 """
+# Tables added after FORMAT was first written: a folder without them is opened and they are
+# created (additive, nothing else changes).
+ADDED_TABLES = ("llm_calls",)
 
 
 def _columns(conn: sqlite3.Connection) -> dict[str, list[str]]:
@@ -162,7 +168,15 @@ class RunStore:
         if rows.get("format") != FORMAT:
             conn.close()
             raise StoreError(f"{db} is not a codesign run (format {rows.get('format')!r})")
-        if _columns(conn) != _expected_columns():
+        found, expected = _columns(conn), _expected_columns()
+        missing = sorted(set(expected) - set(found))
+        if missing and set(missing) <= set(ADDED_TABLES) and set(found) < set(expected):
+            with _transaction(conn):
+                for stmt in SCHEMA.split(";"):
+                    if any(f"CREATE TABLE {name}(" in stmt for name in missing):
+                        conn.execute(stmt)
+            found = _columns(conn)
+        if found != expected:
             conn.close()
             raise StoreError(
                 f"{db} was written by another codesign version (its tables differ from "
@@ -447,6 +461,34 @@ class RunStore:
                         r["status"],
                     ),
                 )
+
+    # ------------------------------------------------------------------ chat-model calls
+    def llm_call(self, call: int) -> dict | None:
+        """The stored chat-model call number ``call`` (LASeR's transcript), if any."""
+        row = self.conn.execute(
+            "SELECT generation, messages, params, answer, error FROM llm_calls WHERE call = ?",
+            (call,),
+        ).fetchone()
+        if row is None:
+            return None
+        return {"generation": row[0], "messages": json.loads(row[1]),
+                "params": json.loads(row[2]), "answer": row[3], "error": row[4]}  # fmt: skip
+
+    def add_llm_call(self, call: int, generation: int, messages, params, answer, error) -> None:
+        """Record one chat-model call and its answer (or its error) at once."""
+        with _transaction(self.conn):
+            self.conn.execute(
+                "INSERT INTO llm_calls VALUES (?, ?, ?, ?, ?, ?)",
+                (call, generation, json.dumps(messages), json.dumps(params, sort_keys=True),
+                 answer, error),
+            )  # fmt: skip
+
+    def llm_calls(self) -> list[dict]:
+        rows = self.conn.execute(
+            "SELECT call, generation, messages, params, answer, error FROM llm_calls ORDER BY call"
+        )
+        return [{"call": r[0], "generation": r[1], "messages": r[2], "params": r[3],
+                 "answer": r[4], "error": r[5]} for r in rows]  # fmt: skip
 
     def reevaluations(self) -> dict[int, dict]:
         rows = self.conn.execute(

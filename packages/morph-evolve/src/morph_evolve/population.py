@@ -183,6 +183,16 @@ class Population:
             return
         self.generation += 1
         self.members = list(keep)
+        self._offspring(keep)
+
+    def _offspring(self, keep: list[Member]) -> None:
+        """Fill the population with mutated children of the survivors ``keep`` (best first).
+        Searches that propose children otherwise (LASeR) override this."""
+        self._mutated_children(keep)
+
+    def _mutated_children(self, keep: list[Member]) -> None:
+        """EvoGym's offspring: a uniformly drawn survivor, mutated, kept if new (spec 8.3)."""
+        c = self.config
         tries = 0
         while len(self.members) < c.population_size and self.evaluations < c.max_evaluations:
             parent = keep[int(self.rng.integers(len(keep)))]
