@@ -101,7 +101,7 @@ def test_every_member_reaches_the_budget_in_pure_segments(levels, budget, every)
     )
     tr = StoredTrainer.__new__(StoredTrainer)
     tr.store, tr.kind, tr.executor, tr.reporter = store, "run", ex, QuietReporter()
-    tr.config, tr.bodies, tr.curves, tr.iterations_run = store.config, {}, {}, 0
+    tr.config, tr.bodies, tr.curves = store.config, {}, {}
     tr.level = {i: lv for i, lv in enumerate(levels) if lv >= 0}
     tr.files = {}
 

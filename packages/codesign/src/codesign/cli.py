@@ -15,31 +15,6 @@ from codesign.workers import WorkerError
 
 EXPECTED = (ConfigError, StoreError, WorkerError)
 
-# option name -> RunConfig field, for the options that map one to one
-RUN_OPTIONS = {
-    "task": "task",
-    "schedule": "schedule",
-    "budget": "budget",
-    "population": "population",
-    "seed": "seed",
-    "L": "L",
-    "U": "U",
-    "I": "I",
-    "r_thr": "r_thr",
-    "c_star": "c_star",
-    "survivor_rule": "survivor_rule",
-    "fit_increment": "fit_increment",
-    "fit_min": "fit_min",
-    "fit_max": "fit_max",
-    "eval_interval": "eval_interval",
-    "checkpoint_every": "checkpoint_every",
-    "search": "search",
-    "vae_tau": "vae_tau",
-    "vae_explore": "vae_explore",
-    "llm_url": "llm_url",
-    "llm_model": "llm_model",
-}
-
 
 def _wide_console():
     """A rich console; off a terminal wide enough that run names are not cut."""
@@ -142,7 +117,7 @@ def run(config_file, preset_name, out, workers, quiet, log, **options) -> None:
         cfg = preset(preset_name) if preset_name else RunConfig()
         if config_file:
             cfg = load_toml(config_file, cfg)
-        given = {RUN_OPTIONS[k]: v for k, v in options.items() if v is not None}
+        given = {k: v for k, v in options.items() if v is not None}  # options named as fields
         if "task" in given:
             given["task"] = normalise_task(given["task"])
         cfg = RunConfig.from_mapping(given, cfg).validate()

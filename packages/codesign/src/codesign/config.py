@@ -79,10 +79,6 @@ class RunConfig:
     llm_model: str = ""
     """LASeR: the chat model's name at that endpoint."""
 
-    @property
-    def schedule_kind(self) -> str:
-        return self.schedule.split(":", 1)[0]
-
     def validate(self) -> RunConfig:
         """Raise :class:`ConfigError` naming the first bad setting; return self."""
         if self.task not in TASKS:

@@ -43,7 +43,6 @@ class StoredTrainer:
         self.level = {b: budget for b, (budget, _) in committed.items()}
         self.files = {b: path for b, (_, path) in committed.items()}
         self.curves = store.curves(kind)
-        self.iterations_run = 0  # PPO iterations actually trained by this object
 
     def level_of(self, member: Hashable) -> int:
         return self.level.get(int(member), -1)
@@ -110,5 +109,4 @@ class StoredTrainer:
             b = r["body_id"]
             self.level[b], self.files[b] = target, r["file"]
             self.curves[b] = [(int(i), float(v)) for i, v in r["curve"]]
-        self.iterations_run += (target - start) * len(group)
         self.reporter.segment_done(self.kind, group, start, target)

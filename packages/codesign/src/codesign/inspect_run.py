@@ -6,8 +6,6 @@ import csv
 import io
 import math
 
-import numpy as np
-
 from codesign.store import RunStore
 
 MATERIAL_CHARS = {0: ".", 1: "R", 2: "S", 3: "H", 4: "V", 5: "F"}
@@ -19,12 +17,6 @@ MATERIAL_STYLES = {
     5: "black on grey30",
 }
 EXPORT_TABLES = ("bodies", "curves", "steps", "generations", "llm")
-
-
-def body_text(grid: np.ndarray) -> str:
-    """A body as rows of material letters, top row first (``.`` empty, R rigid, S soft,
-    H horizontal actuator, V vertical actuator)."""
-    return "\n".join("".join(MATERIAL_CHARS[int(v)] for v in row) for row in np.asarray(grid))
 
 
 def summary(store: RunStore) -> dict:

@@ -24,7 +24,6 @@ from ppo_lite.running import RunningMeanStdBatch
 
 LOG_SQRT_2PI = 0.5 * math.log(2 * math.pi)
 CHECKPOINT_FORMAT = "ppo-lite/1"
-_PARAMS = ("a1", "ab1", "a2", "ab2", "am", "abm", "logstd", "c1", "cb1", "c2", "cb2", "co", "cbo")
 
 
 def ppo_losses(logp, old_logp, adv, value, old_value, ret, entropy, clip: float):
@@ -367,11 +366,6 @@ class PopulationTrainer:
         """Best evaluation return so far (v1's GA fitness); ``-inf`` before any evaluation."""
         return max((r for _, r in self.curves[k]), default=-math.inf)
 
-    def last_return(self, k: int = 0) -> float:
-        """Most recent evaluation return; ``-inf`` before any evaluation."""
-        return self.curves[k][-1][1] if self.curves[k] else -math.inf
-
-    # ------------------------------------------------------------------ checkpoints
     def state_dict(self) -> dict:
         """Everything needed to continue: parameters, Adam state, normalisation statistics,
         counters, curves and RNG states. The envs are not included: after loading, training

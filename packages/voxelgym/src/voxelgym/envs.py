@@ -246,6 +246,3 @@ class BridgeWalkerEnv(VoxelEnv):
         + _COMMON
     )
     task_name = "BridgeWalker-v0"
-
-
-ENV_CLASSES = {c.task_name: c for c in (WalkerEnv, CarrierEnv, PusherEnv, BridgeWalkerEnv)}
