@@ -9,7 +9,14 @@ from pathlib import Path
 
 import click
 
-from codesign.config import PRESETS, ConfigError, RunConfig, load_toml, normalise_task, preset
+from codesign.config import (
+    PRESETS,
+    ConfigError,
+    RunConfig,
+    load_toml,
+    normalise_task,
+    preset,
+)
 from codesign.store import RunStore, StoreError
 from codesign.workers import WorkerError
 
@@ -21,6 +28,32 @@ def _wide_console():
     from rich.console import Console
 
     return Console() if sys.stdout.isatty() else Console(width=200)
+
+
+def _prepare_engine(quiet: bool) -> None:
+    """Compile the engine in this process before workers start, when numba has no cache yet
+    (a first run): one compilation instead of one per worker, with a spinner meanwhile."""
+    from codesign import engine
+
+    if engine.cached_kernels() > 0:
+        return
+    text = "compiling the engine (first run only, about a minute)"
+    if quiet:
+        engine.warm_up()
+    elif sys.stderr.isatty():
+        from rich.console import Console
+
+        with Console(stderr=True).status(text):
+            seconds = engine.warm_up()
+        click.echo(
+            f"engine compiled in {seconds:.0f} s (cached in {engine.cache_dir()})", err=True
+        )
+    else:
+        click.echo(f"{text}...", err=True)
+        seconds = engine.warm_up()
+        click.echo(
+            f"engine compiled in {seconds:.0f} s (cached in {engine.cache_dir()})", err=True
+        )
 
 
 def _workers(value: int | None) -> int:
@@ -124,6 +157,7 @@ def run(config_file, preset_name, out, workers, quiet, log, **options) -> None:
     except ConfigError as exc:
         _fail(exc)
     folder = Path(out or f"runs/{cfg.task}-{cfg.schedule.replace(':', '-')}-seed{cfg.seed}")
+    _prepare_engine(quiet)
     try:
         summary = runner.start(folder, cfg, workers, _reporter(quiet, log))
     except EXPECTED as exc:
@@ -153,6 +187,7 @@ def resume(folder, workers, quiet, log) -> None:
     """Continue a run that stopped or was killed, with its stored settings."""
     from codesign import run as runner
 
+    _prepare_engine(quiet)
     try:
         summary = runner.resume(folder, _workers(workers), _reporter(quiet, log))
     except EXPECTED as exc:
@@ -184,6 +219,7 @@ def reevaluate(folder, iterations, top, all_bodies, body_ids, workers, quiet, lo
     (resumable; stored in the run's database)."""
     from codesign import run as runner
 
+    _prepare_engine(quiet)
     try:
         rows = runner.reevaluate(
             folder,
@@ -398,6 +434,7 @@ def study_start(plan_file, plan_name, out, write_plan, dry_run, backend, address
             click.echo(f"plan {plan.name}: {len(plan.cells())} runs -> {write_plan}")
             return
         if dry_run:
+            _prepare_engine(quiet)
             _print_estimate(plan, workers, quiet)
             return
         if not out:
@@ -471,6 +508,7 @@ def _run_study(folder, pool, in_flight, quiet, log) -> None:
     from codesign import study as studies
     from codesign.study_progress import study_reporter
 
+    _prepare_engine(quiet)
     plan = studies.load(folder)
     _print_estimate(plan, pool.workers, quiet=True)
     reporter = study_reporter("quiet" if quiet else log)
@@ -525,3 +563,36 @@ def study_show(folder) -> None:
         show_study(folder, _wide_console())
     except EXPECTED as exc:
         _fail(exc)
+
+
+@main.command()
+def doctor() -> None:
+    """What this installation has: package versions, the engine's compiled-code cache, the
+    measured training speeds, threads, and whether the optional Ray backend is installed."""
+    import importlib.metadata as md
+    import importlib.util
+
+    from codesign import engine
+    from codesign import throughput as tp
+
+    dists = ["codesign", "voxelsim", "voxelgym", "ppo-lite", "learncurve", "adacontrol",
+             "morph-evolve", "morph-vae", "morph-laser", "numba", "torch", "numpy",
+             "ray"]  # fmt: skip
+    for name in dists:
+        try:
+            version = md.version(name)
+        except md.PackageNotFoundError:
+            version = "not installed" + (" (optional: pip install \"codesign[ray]\")"
+                                         if name == "ray" else "")  # fmt: skip
+        click.echo(f"{name:<14} {version}")
+    kernels = engine.cached_kernels()
+    state = f"{kernels} compiled kernels" if kernels else "empty: the first run compiles (~1 min)"
+    click.echo(f"engine cache   {engine.cache_dir()} ({state})")
+    speeds = tp.cache_path()
+    known = [t for t in ("Walker-v0", "Carrier-v0", "Pusher-v0", "BridgeWalker-v0") if tp.known(t)]
+    click.echo(
+        f"speed cache    {speeds} ({', '.join(known) if known else 'nothing measured yet'})"
+    )
+    click.echo(f"cores          {os.cpu_count()} (workers default to all of them)")
+    if importlib.util.find_spec("ray") is None:
+        click.echo("ray backend    unavailable (codesign study --backend ray needs the extra)")
