@@ -78,6 +78,7 @@ class StudyTracker:
         self.base = 0  # committed before this process started
         self.done_here = 0  # committed by this process
         self.open: dict[str, RunTracker] = {}
+        self.trackers: dict[str, RunTracker] = {}  # one per run: its re-evaluation reuses it
         self.failed: dict[str, str] = {}
 
     # ------------------------------------------------------------------ events
@@ -88,7 +89,16 @@ class StudyTracker:
         self.t0 = time.perf_counter()
 
     def for_run(self, name: str, config, kind: str = "run") -> RunTracker:
-        return RunTracker(self, name, config, kind)
+        return self._tracker(name, config, kind, RunTracker)
+
+    def _tracker(self, name: str, config, kind: str, cls) -> RunTracker:
+        """The run's tracker (its generation and bodies stay shown while it re-evaluates)."""
+        with self.lock:
+            tracker = self.trackers.get(name)
+            if tracker is None:
+                tracker = self.trackers[name] = cls(self, name, config, kind)
+            tracker.kind = kind
+            return tracker
 
     def opened(self, run: RunTracker) -> None:
         with self.lock:
@@ -192,7 +202,7 @@ class PlainStudyReporter(StudyTracker):
                     f"bodies, budget {info['final_budget']}, best fitness {_best(info)}"
                 )
 
-        return Logged(self, name, config, kind)
+        return self._tracker(name, config, kind, Logged)
 
     def run_finished(self, name, status) -> None:
         super().run_finished(name, status)
