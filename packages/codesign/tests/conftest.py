@@ -10,6 +10,7 @@ import sys
 import tempfile
 from pathlib import Path
 
+import pytest
 from hypothesis import HealthCheck, settings
 
 sys.path.insert(0, str(Path(__file__).parent))  # helpers beside the tests
@@ -21,3 +22,13 @@ settings.register_profile(
     "ci", deadline=None, derandomize=True, suppress_health_check=[HealthCheck.too_slow]
 )
 settings.load_profile("ci" if os.environ.get("CI") else "default")
+
+
+@pytest.fixture(scope="session")
+def plan_file(tmp_path_factory):
+    """The tiny study plan (helpers.TINY_PLAN) as a file."""
+    from helpers import TINY_PLAN
+
+    path = tmp_path_factory.mktemp("plan") / "plan.toml"
+    path.write_text(TINY_PLAN)
+    return path

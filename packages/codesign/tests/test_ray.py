@@ -11,7 +11,7 @@ import time
 from pathlib import Path
 
 import pytest
-from helpers import TINY_PLAN, codesign, command, study_exports
+from helpers import codesign, command, study_exports
 
 # Ray binds the machine's network address unless told it is not a cluster node; keep every
 # connection of these tests on loopback (read when ray is imported; subprocesses inherit it).
@@ -32,13 +32,6 @@ def ray_address():
     assert address.startswith("127.0.0.1:")
     yield address
     ray.shutdown()
-
-
-@pytest.fixture(scope="module")
-def plan_file(tmp_path_factory):
-    path = tmp_path_factory.mktemp("plan") / "plan.toml"
-    path.write_text(TINY_PLAN)
-    return path
 
 
 @pytest.fixture(scope="module")

@@ -19,13 +19,6 @@ from codesign.cli import main
 
 
 @pytest.fixture(scope="module")
-def plan_file(tmp_path_factory):
-    path = tmp_path_factory.mktemp("plan") / "plan.toml"
-    path.write_text(TINY_PLAN)
-    return path
-
-
-@pytest.fixture(scope="module")
 def whole(plan_file, tmp_path_factory):
     """An uninterrupted study of the tiny plan on two workers."""
     folder = tmp_path_factory.mktemp("study") / "whole"

@@ -81,6 +81,11 @@ class Population:
         self.survivor_history: list[list[int]] = []
         self._asked = False
         self._done = False
+        self._initial()
+
+    def _initial(self) -> None:
+        """The first generation: random valid bodies (spec 8.1). Searches that propose their
+        first generation otherwise (MorphVAE) override this."""
         while len(self.members) < self.config.population_size:
             body = sample_body(self.config.shape, self.rng)
             self._add(body, None)

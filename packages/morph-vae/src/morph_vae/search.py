@@ -26,7 +26,6 @@ from dataclasses import dataclass
 
 import numpy as np
 import torch
-from numpy.typing import ArrayLike
 
 import morph_evolve as me
 from morph_vae.model import BodyVAE, one_hot
@@ -68,13 +67,7 @@ class MorphVAEConfig:
     """Tentative selection: the GA's floor on survivors."""
 
     def __post_init__(self) -> None:
-        if self.population_size < 1:
-            raise ValueError(f"population_size must be >= 1, got {self.population_size}")
-        if self.max_evaluations < max(2, self.population_size):
-            raise ValueError(
-                f"max_evaluations ({self.max_evaluations}) must be >= population_size "
-                f"({self.population_size}) and >= 2"
-            )
+        self.ga_config()  # population, budget and survivors are checked as for the GA
         if not self.tau >= 0:
             raise ValueError(f"tau must be >= 0, got {self.tau}")
         if not 0 <= self.explore_rate <= 1:
@@ -83,10 +76,16 @@ class MorphVAEConfig:
             raise ValueError(f"similarity must be in [0, 1], got {self.similarity}")
         if self.max_draws < 0 or self.steps_first < 0 or self.steps_last < 0:
             raise ValueError("max_draws, steps_first and steps_last must be >= 0")
-        if not 1 <= self.min_survivors <= self.population_size:
-            raise ValueError(
-                f"min_survivors must be in [1, population_size], got {self.min_survivors}"
-            )
+
+    def ga_config(self) -> me.GAConfig:
+        """The GA settings this search shares: population, budget, shape, survival."""
+        return me.GAConfig(
+            population_size=self.population_size,
+            max_evaluations=self.max_evaluations,
+            shape=self.shape,
+            survival_start=self.survival_start,
+            min_survivors=self.min_survivors,
+        )
 
     @property
     def generations(self) -> int:
@@ -143,59 +142,45 @@ def refit_weights(fitness: np.ndarray, tau: float) -> np.ndarray:
     return w / w.sum()
 
 
-class MorphVAESearch:
+class MorphVAESearch(me.Population):
     """MorphVAE as ``ask()`` / ``select(fitness)`` / ``commit(survivors, fitness)``, with
-    ``tell(fitness)`` for the plain loop. Every member is a ``morph_evolve.Member``."""
+    ``tell(fitness)`` for the plain loop: morph-evolve's ``Population`` (bookkeeping, checks,
+    tentative selection) with MorphVAE's first generation and offspring."""
 
     def __init__(self, config: MorphVAEConfig | None = None, seed: int | None = None) -> None:
-        self.config = config or MorphVAEConfig()
+        self.vae = config or MorphVAEConfig()
         seeds = np.random.SeedSequence(seed).generate_state(2)
-        self.rng = np.random.default_rng(int(seeds[0]))
         self.generator = torch.Generator().manual_seed(int(seeds[1]))
         with torch.random.fork_rng(devices=[]), _one_thread():
             torch.manual_seed(int(seeds[1]))  # parameter init, without touching global state
-            self.model = BodyVAE(cells=int(np.prod(self.config.shape)))
+            self.model = BodyVAE(cells=int(np.prod(self.vae.shape)))
         self.optimizer = torch.optim.Adam(
-            self.model.parameters(), lr=self.config.lr, betas=self.config.betas
+            self.model.parameters(), lr=self.vae.lr, betas=self.vae.betas
         )
-        self.generation = 0
-        self.evaluations = 0
-        self.members: list[me.Member] = []
-        self.fitness: dict[int, float] = {}
-        self.history: dict[int, me.Member] = {}
-        self.seen: set[str] = set()
-        self.survivor_history: list[list[int]] = []
         self.proposals: list[Proposal] = []
         self.losses: list[list[float]] = []  # refit losses after each generation
-        self._asked = False
-        self._done = False
-        self._propose()
+        super().__init__(self.vae.ga_config(), seed=int(seeds[0]))
 
     # ------------------------------------------------------------------ proposals
-    @property
-    def done(self) -> bool:
-        """The budget is spent and the last generation has been committed."""
-        return self._done
+    def _initial(self) -> None:
+        self._propose()
 
-    def _add(self, body: np.ndarray) -> None:
-        key = me.body_hash(body)
-        member = me.Member(len(self.history), body, None, self.generation, key)
-        self.seen.add(key)
-        self.history[member.id] = member
-        self.members.append(member)
-        self.evaluations += 1
+    def _offspring(self, keep: list[me.Member]) -> None:
+        """No survivor carries over: refit on every evaluated body, then propose N new."""
+        self.members = []
+        self._refit(self.generation - 1)
+        self._propose()
 
     def _pool_onehot(self) -> torch.Tensor:
         bodies = [self.history[i].body.reshape(-1) for i in sorted(self.fitness)]
         return one_hot(torch.as_tensor(np.array(bodies)))
 
     def _propose(self) -> None:
-        c = self.config
+        c = self.vae
         n = min(c.population_size, c.max_evaluations - self.evaluations)
         quota = exploration_quota(n, c.explore_rate, self.generation, c.generations)
         split = c.explore_rate > 0 and self.generation > 0
         record = Proposal(self.generation)
-        self.members = []
         pool = self._pool_onehot() if split else None
         with _one_thread():
             while len(self.members) < n and record.draws < c.max_draws:
@@ -217,7 +202,7 @@ class MorphVAESearch:
                         else:
                             continue
                     record.from_vae += 1
-                    self._add(body)
+                    self._add(body, None)
         tries = 0
         while len(self.members) < n:
             body = me.sample_body(c.shape, self.rng)
@@ -229,19 +214,19 @@ class MorphVAESearch:
             record.from_sampler += 1
             if split and record.explorations < quota:
                 record.explorations += 1
-            self._add(body)
+            self._add(body, None)
         self.proposals.append(record)
 
-    def _refit(self) -> None:
-        c = self.config
+    def _refit(self, generation: int) -> None:
+        """Fitness-weighted refit after ``generation`` was evaluated."""
+        c = self.vae
         ids = sorted(self.fitness)
         weights = refit_weights(np.array([self.fitness[i] for i in ids]), c.tau)
         batch = max(1, min(int(len(ids) * 0.5), c.batch_cap))
         pool = self._pool_onehot()
         losses = []
         with _one_thread():
-            for _ in range(refit_steps(self.generation, c.generations, c.steps_first,
-                                       c.steps_last)):  # fmt: skip
+            for _ in range(refit_steps(generation, c.generations, c.steps_first, c.steps_last)):
                 pick = self.rng.choice(len(ids), size=batch, replace=True, p=weights)
                 loss = self.model.loss(pool[torch.as_tensor(pick)], self.generator)
                 self.optimizer.zero_grad()
@@ -250,76 +235,13 @@ class MorphVAESearch:
                 losses.append(float(loss.detach()))
         self.losses.append(losses)
 
-    # ------------------------------------------------------------------ ask / select / commit
-    def _check(self, values: ArrayLike, n: int, what: str) -> np.ndarray:
-        arr = np.asarray(values, dtype=np.float64)
-        if arr.shape != (n,):
-            raise ValueError(f"{what} must have {n} entries, got shape {arr.shape}")
-        if np.isnan(arr).any():
-            raise ValueError(f"{what} must not contain NaN")
-        return arr
-
-    @property
-    def n_survivors(self) -> int:
-        c = self.config
-        return me.survivor_count(
-            self.evaluations,
-            c.max_evaluations,
-            len(self.members),
-            c.survival_start,
-            min(c.min_survivors, len(self.members)),
-        )
-
-    def ask(self) -> list[me.Member]:
-        """This generation's bodies (all new)."""
-        if self._done:
-            raise RuntimeError("the run is done: the evaluation budget is spent")
-        if self._asked:
-            raise RuntimeError("ask() called twice: tell() or commit() the last generation first")
-        self._asked = True
-        return list(self.members)
-
-    def select(self, fitness: ArrayLike) -> np.ndarray:
-        """Pure tentative selection: indices of the top ``n_survivors`` members by fitness
-        (the bodies the refit weights most), ties broken by order."""
-        f = self._check(fitness, len(self.members), "fitness")
-        return np.sort(np.argsort(-f, kind="stable")[: self.n_survivors])
-
-    def tell(self, fitness: ArrayLike) -> None:
-        """Fitness of this generation's bodies; then refit and propose the next."""
-        f = self._check(fitness, len(self.members), "fitness")
-        self.commit(self.select(f), f)
-
-    def commit(self, survivors: ArrayLike, fitness: ArrayLike) -> None:
-        """Record every member's fitness in the pool (``survivors`` are only recorded), refit
-        the VAE and propose the next generation."""
-        if not self._asked:
-            raise RuntimeError("commit() before ask()")
-        f = self._check(fitness, len(self.members), "fitness")
-        idx = np.asarray(survivors, dtype=np.int64)
-        if idx.ndim != 1 or idx.size == 0 or len(set(idx.tolist())) != idx.size:
-            raise ValueError(f"survivors must be distinct member indices, got {survivors!r}")
-        if idx.min() < 0 or idx.max() >= len(self.members):
-            raise ValueError(f"survivor index out of range 0..{len(self.members) - 1}")
-        for m, v in zip(self.members, f, strict=True):
-            self.fitness[m.id] = float(v)
-        order = idx[np.argsort(-f[idx], kind="stable")]
-        self.survivor_history.append([self.members[i].id for i in order])
-        self._asked = False
-        if self.evaluations >= self.config.max_evaluations:
-            self._done = True
-            return
-        self._refit()
-        self.generation += 1
-        self._propose()
-
     # ------------------------------------------------------------------ inspection
     def sample(self, n: int, seed: int = 0) -> np.ndarray:
         """``n`` raw draws from the current model (valid or not), ``(n, *shape)`` int64; uses
         its own generator, so it does not change the search."""
         with _one_thread():
             out = self.model.sample(n, torch.Generator().manual_seed(seed))
-        return out.numpy().reshape(n, *self.config.shape).astype(np.int64)
+        return out.numpy().reshape(n, *self.vae.shape).astype(np.int64)
 
 
 __all__ = [
