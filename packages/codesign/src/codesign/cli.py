@@ -439,8 +439,7 @@ def study_start(plan_file, plan_name, out, write_plan, dry_run, backend, address
             return
         if not out:
             raise click.UsageError("give --out DIR (the study folder)")
-        if Path(out).exists() and (not Path(out).is_dir() or any(Path(out).iterdir())):
-            studies.create(out, plan)  # raises the clear error
+        studies.check_new(out)  # before a pool starts: nothing is written for a bad --out
         pool = _pool(backend, workers, address)
     except EXPECTED as exc:
         _fail(exc)

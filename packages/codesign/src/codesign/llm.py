@@ -17,7 +17,6 @@ class RecordedChat:
         self.store, self.client = store, client
         self.generation_of = generation_of  # () -> the generation whose offspring are asked
         self.calls = 0  # calls made by this run so far (replayed ones included)
-        self.asked = 0  # calls that went to the model in this process
 
     def __call__(self, messages: list[dict], params: dict) -> str:
         from morph_laser import ChatError
@@ -37,7 +36,6 @@ class RecordedChat:
             if stored["error"] is not None:
                 raise ChatError(stored["error"])
             return stored["answer"]
-        self.asked += 1
         try:
             answer = self.client.complete(messages, **params)
         except ChatError as exc:

@@ -28,7 +28,13 @@ from dataclasses import dataclass, field
 from multiprocessing.connection import Connection, wait
 
 from codesign.training import SegmentJob, run_segment
-from codesign.workers import WorkerError, _worker_main, one_thread_environment
+from codesign.workers import (
+    ONE_THREAD,
+    WorkerError,
+    _worker_main,
+    one_thread_environment,
+    stop_workers,
+)
 
 RETRIES = 3  # runs of a shard after the first whose worker died, before the run fails
 ShardProgress = Callable[[int], None]  # iterations done of this shard
@@ -250,16 +256,7 @@ class LocalPool(ShardPool):
                     item, slot.item = slot.item, None
                     error = WorkerError(f"a worker failed: {payload[0]}", payload[1])
                     item.future.set_exception(error)
-        for slot in self._slots:
-            try:
-                slot.conn.send(None)
-                slot.conn.close()
-            except OSError:
-                pass
-        for slot in self._slots:
-            slot.proc.join(timeout=5)
-            if slot.proc.is_alive():
-                slot.proc.terminate()
+        stop_workers([slot.conn for slot in self._slots], [slot.proc for slot in self._slots])
 
     def _lost(self, slot: _Slot) -> None:
         item, slot.item = slot.item, None
@@ -322,10 +319,7 @@ class RayPool(ShardPool):
         ray = ray_module()
         self._ray = ray
         self._owns = False
-        env = {"env_vars": dict.fromkeys(
-            ("NUMBA_NUM_THREADS", "OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"),
-            "1",
-        )}  # fmt: skip
+        env = {"env_vars": dict(ONE_THREAD)}
         if not ray.is_initialized():
             if address:
                 _check_address(address)

@@ -109,6 +109,23 @@ def _transaction(conn: sqlite3.Connection):
     conn.execute("COMMIT")
 
 
+def folder_lock(folder: Path):
+    """An exclusive lock on ``folder``, held while the returned file stays open (``None``
+    where the OS has no ``fcntl``); ``OSError`` when another process holds it. The OS drops
+    the lock when the process dies, kill -9 included."""
+    try:
+        import fcntl
+    except ImportError:  # not POSIX: no guard
+        return None
+    file = open(folder / LOCK_NAME, "w")  # noqa: SIM115 (held while open)
+    try:
+        fcntl.flock(file, fcntl.LOCK_EX | fcntl.LOCK_NB)
+    except OSError:
+        file.close()
+        raise
+    return file
+
+
 class RunStore:
     """Read and write one run folder. Create with :meth:`create`, open with :meth:`open`."""
 
@@ -195,14 +212,8 @@ class RunStore:
         folder stops with a clear error. The OS drops the lock when the process dies (kill -9
         included), so a killed run can be resumed at once."""
         try:
-            import fcntl
-        except ImportError:  # not POSIX: no guard
-            return
-        self._lock = open(self.folder / LOCK_NAME, "w")  # noqa: SIM115 (held while open)
-        try:
-            fcntl.flock(self._lock, fcntl.LOCK_EX | fcntl.LOCK_NB)
+            self._lock = folder_lock(self.folder)
         except OSError:
-            self._lock.close()
             self.conn.close()
             raise StoreError(
                 f"{self.folder} is in use by another codesign process (run, resume or "

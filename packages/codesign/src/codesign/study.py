@@ -25,7 +25,7 @@ from pathlib import Path
 from codesign import __version__
 from codesign import plan as plans
 from codesign.config import RunConfig
-from codesign.store import DB_NAME, LOCK_NAME, RunStore, StoreError
+from codesign.store import DB_NAME, RunStore, StoreError, folder_lock
 from codesign.workers import WorkerError
 
 FORMAT = "codesign-study/1"
@@ -72,8 +72,8 @@ def run_work(cfg: RunConfig, reeval: plans.Reevaluation | None) -> Work:
 
 
 # ---------------------------------------------------------------------------- folder
-def create(folder: str | Path, plan: plans.StudyPlan) -> Path:
-    """A new study folder with its plan; refuses a folder that holds anything."""
+def check_new(folder: str | Path) -> None:
+    """Raise :class:`StoreError` unless ``folder`` is free for a new study (absent or empty)."""
     folder = Path(folder)
     if folder.exists() and (not folder.is_dir() or any(folder.iterdir())):
         if (folder / PLAN_FILE).exists():
@@ -82,6 +82,12 @@ def create(folder: str | Path, plan: plans.StudyPlan) -> Path:
                 f"{folder}`"
             )
         raise StoreError(f"{folder} exists and is not empty; choose a new --out folder")
+
+
+def create(folder: str | Path, plan: plans.StudyPlan) -> Path:
+    """A new study folder with its plan; refuses a folder that holds anything."""
+    folder = Path(folder)
+    check_new(folder)
     (folder / RUNS).mkdir(parents=True, exist_ok=True)
     (folder / PLAN_FILE).write_text(plans.to_toml(plan))
     (folder / STUDY_FILE).write_text(
@@ -132,20 +138,17 @@ class _StudyLock:
     """One study process per folder (the OS drops the lock when the process dies)."""
 
     def __init__(self, folder: Path) -> None:
-        import fcntl
-
-        self.file = open(folder / LOCK_NAME, "w")  # noqa: SIM115 (held while open)
         try:
-            fcntl.flock(self.file, fcntl.LOCK_EX | fcntl.LOCK_NB)
+            self.file = folder_lock(folder)
         except OSError:
-            self.file.close()
             raise StoreError(
                 f"{folder} is in use by another codesign study process; wait for it or stop "
                 "it first"
             ) from None
 
     def release(self) -> None:
-        self.file.close()
+        if self.file is not None:
+            self.file.close()
 
 
 # ---------------------------------------------------------------------------- status

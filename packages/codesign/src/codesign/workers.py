@@ -32,7 +32,7 @@ class WorkerError(RuntimeError):
 # one thread per core, so N workers would run N x cores busy threads on N cores (two processes
 # stepping 50 Carrier worlds each on this 2-core VM: 18 % less throughput with two numba threads
 # per process than with one). Set in the environment, which the child has before any import.
-_ONE_THREAD = dict.fromkeys(
+ONE_THREAD = dict.fromkeys(
     ("NUMBA_NUM_THREADS", "OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"), "1"
 )
 
@@ -40,8 +40,8 @@ _ONE_THREAD = dict.fromkeys(
 @contextmanager
 def one_thread_environment():
     """Processes spawned inside start with one-thread pools (the environment is restored)."""
-    saved = {name: os.environ.get(name) for name in _ONE_THREAD}
-    os.environ.update(_ONE_THREAD)  # a spawned child inherits the environment at start()
+    saved = {name: os.environ.get(name) for name in ONE_THREAD}
+    os.environ.update(ONE_THREAD)  # a spawned child inherits the environment at start()
     try:
         yield
     finally:
@@ -83,6 +83,20 @@ def _worker_main(conn: Connection) -> None:
             return
         except Exception as exc:  # reported to the parent, which raises WorkerError
             conn.send(("error", index, (f"{type(exc).__name__}: {exc}", traceback.format_exc())))
+
+
+def stop_workers(conns: Sequence[Connection], procs: Sequence) -> None:
+    """Ask worker processes to exit (None on their pipe), wait 5 s, then terminate them."""
+    for conn in conns:
+        try:
+            conn.send(None)
+            conn.close()
+        except OSError:
+            pass
+    for p in procs:
+        p.join(timeout=5)
+        if p.is_alive():
+            p.terminate()
 
 
 class LocalExecutor:
@@ -171,16 +185,7 @@ class ProcessExecutor(LocalExecutor):
         return counts
 
     def close(self) -> None:
-        for conn in self.conns:
-            try:
-                conn.send(None)
-                conn.close()
-            except OSError:
-                pass
-        for p in self.procs:
-            p.join(timeout=5)
-            if p.is_alive():
-                p.terminate()
+        stop_workers(self.conns, self.procs)
 
 
 def executor(workers: int) -> LocalExecutor:
