@@ -5,10 +5,15 @@ runtime deps), ``integration`` (cross-package tests/ with everything installed),
 (codesign's Ray backend with the ``ray`` extra) and ``bench`` (benchmarks; not run by
 default). Every install uses constraints.txt, which pins torch to the
 CPU build (a bare ``torch`` would pull a multi-GB CUDA build).
+
+Virtualenvs are made and filled by uv when it is installed (about 8x faster than pip here),
+by virtualenv and pip otherwise. uv does not read pip's configuration, so a wheel folder
+given to pip by ``PIP_FIND_LINKS`` (where this machine keeps the CPU torch) is passed on.
 """
 
 from __future__ import annotations
 
+import os
 import tomllib
 from pathlib import Path
 
@@ -18,7 +23,9 @@ ROOT = Path(__file__).parent
 CONSTRAINTS = str(ROOT / "constraints.txt")
 PACKAGES = sorted(p.parent.name for p in (ROOT / "packages").glob("*/pyproject.toml"))
 
-nox.options.default_venv_backend = "virtualenv"
+nox.options.default_venv_backend = "uv|virtualenv"
+if "PIP_FIND_LINKS" in os.environ:
+    os.environ.setdefault("UV_FIND_LINKS", os.environ["PIP_FIND_LINKS"])
 nox.options.sessions = ["lint", "tests", "isolated", "integration", "ray"]
 nox.options.error_on_missing_interpreters = True
 
@@ -50,17 +57,26 @@ def _local_deps(package: str) -> list[str]:
     return order
 
 
-def install_packages(session: nox.Session, packages: list[str], extras: str = "") -> None:
-    """Install local packages (and their local siblings) with the constraints file."""
-    targets: list[str] = []
+def install_packages(
+    session: nox.Session, packages: list[str], extras: str = "", editable: bool = False
+) -> None:
+    """Install local packages and their local siblings with the constraints file.
+
+    The packages named are built and installed as wheels (so their packaging is tested),
+    unless ``editable``; their siblings are installed editable, from the checkout, so that
+    numba's cache of voxelsim's compiled kernels, kept next to its source, is built once
+    per checkout and loaded by every later session instead of compiled again in each.
+    """
+    wheels: list[str] = []
+    siblings: list[str] = []
     for pkg in packages:
-        for dep in [*_local_deps(pkg), pkg]:
-            path = f"./packages/{dep}"
-            if dep == pkg and extras:
-                path += f"[{extras}]"
-            if path not in targets:
-                targets.append(path)
-    session.install("-c", CONSTRAINTS, *targets)
+        for dep in _local_deps(pkg):
+            if dep not in packages and f"./packages/{dep}" not in siblings:
+                siblings.append(f"./packages/{dep}")
+        wheels.append(f"./packages/{pkg}" + (f"[{extras}]" if extras else ""))
+    args = [arg for path in siblings for arg in ("-e", path)]
+    args += [arg for path in wheels for arg in (("-e", path) if editable else (path,))]
+    session.install("-c", CONSTRAINTS, *args)
 
 
 @nox.session
@@ -105,7 +121,7 @@ def isolated(session: nox.Session) -> None:
 @nox.session
 def integration(session: nox.Session) -> None:
     """Cross-package tests in tests/: repository layout, README examples, examples/."""
-    install_packages(session, PACKAGES, extras="test")
+    install_packages(session, PACKAGES, extras="test", editable=True)
     session.run("pytest", "tests", *session.posargs)
 
 

@@ -1,30 +1,47 @@
 """The engine's compiled-code cache as codesign reports and prepares it."""
 
+import os
+import subprocess
+import sys
+from pathlib import Path
+
 from click.testing import CliRunner
 
 from codesign import engine
 from codesign.cli import main
 
-
-def test_an_empty_numba_cache_is_seen_and_located(tmp_path, monkeypatch):
-    monkeypatch.setenv("NUMBA_CACHE_DIR", str(tmp_path))
-    folder = engine.cache_dir()
-    assert str(folder).startswith(str(tmp_path))
-    assert folder.parts[-1] == "voxelsim"  # numba mirrors the package's path under the root
-    assert engine.cached_kernels() == 0
-    (folder).mkdir(parents=True)
-    (folder / "_kernels._narrow-1.py311.nbi").write_bytes(b"")
-    assert engine.cached_kernels() == 1
+COMPILE_ONE_KERNEL = """
+from codesign import engine
+before = engine.cached_kernels()
+from voxelsim._kernels import _seg_gap  # one small cached kernel: compiled and stored
+_seg_gap(0.0, 0.0, 1.0, 1.0, 0.0, 1.0, 0.0, 1.0)
+print(engine.cache_dir(), before, engine.cached_kernels())
+"""
 
 
-def test_doctor_reports_versions_caches_and_cores(tmp_path, monkeypatch):
-    monkeypatch.setenv("NUMBA_CACHE_DIR", str(tmp_path))
+def test_the_cache_folder_is_where_numba_stores_the_kernels(tmp_path):
+    """With NUMBA_CACHE_DIR set (read by numba at import, so in a fresh process): the folder
+    is under it, empty at first, and holds the kernel numba has just compiled."""
+    env = dict(os.environ, NUMBA_CACHE_DIR=str(tmp_path))
+    out = subprocess.run(
+        [sys.executable, "-c", COMPILE_ONE_KERNEL], env=env, capture_output=True, text=True
+    )
+    assert out.returncode == 0, out.stderr
+    folder, before, after = out.stdout.split()
+    assert Path(folder).parent == tmp_path
+    assert (int(before), int(after)) == (0, 1)
+    assert [p.name.split("-")[0] for p in Path(folder).glob("*.nbi")] == ["_kernels._seg_gap"]
+
+
+def test_doctor_reports_versions_caches_and_cores():
     out = CliRunner().invoke(main, ["doctor"])
     assert out.exit_code == 0
     assert "codesign" in out.output
     assert "voxelsim" in out.output
     assert f"engine cache   {engine.cache_dir()}" in out.output
-    assert "the first run compiles" in out.output
+    kernels = engine.cached_kernels()
+    state = f"{kernels} compiled kernels" if kernels else "empty: the first run compiles"
+    assert state in out.output
     assert "cores" in out.output
 
 

@@ -4,21 +4,24 @@ like a hang on a first run)."""
 
 from __future__ import annotations
 
-import os
 import time
 from pathlib import Path
 
 
 def cache_dir() -> Path:
-    """Where numba keeps voxelsim's compiled kernels (``NUMBA_CACHE_DIR`` if set)."""
-    import importlib.util
+    """Where numba keeps voxelsim's compiled kernels: numba's own answer for one of them
+    (next to the source, or under ``NUMBA_CACHE_DIR`` or the user's cache when set or when
+    the package folder is read-only)."""
+    from numba.core.registry import CPUDispatcher
 
-    root = os.environ.get("NUMBA_CACHE_DIR")
-    spec = importlib.util.find_spec("voxelsim")
-    package = Path(spec.origin).parent if spec and spec.origin else Path(".")
-    if root:  # numba mirrors the package's path under the cache root
-        return Path(root) / str(package).lstrip(os.sep)
-    return package / "__pycache__"
+    import voxelsim._kernels as kernels
+
+    for value in vars(kernels).values():
+        if isinstance(value, CPUDispatcher) and value._cache is not None:
+            path = getattr(value._cache, "_cache_path", None)
+            if path:
+                return Path(path)
+    return Path(kernels.__file__).parent / "__pycache__"
 
 
 def cached_kernels() -> int:
