@@ -1,7 +1,9 @@
-"""predict, convergence_iteration and mi_ratio."""
+"""predict, convergence_iteration, mi_ratio and identifiable_alpha_bounds."""
 
 import numpy as np
 import pytest
+from hypothesis import given
+from hypothesis import strategies as st
 
 import learncurve as lc
 
@@ -54,3 +56,40 @@ def test_mi_ratio():
         lc.mi_ratio([1.0], [np.nan])
     with pytest.raises(ValueError, match="must be > 0"):
         lc.mi_ratio([1.0], [0.0])
+
+
+@given(
+    c_star=st.floats(10.0, 1e4),
+    first=st.floats(1.0, 100.0),
+    span=st.floats(1.0, 50.0),
+    tol=st.floats(0.01, 0.3),
+)
+def test_identifiable_bounds_mark_where_a_curve_looks_linear_or_like_a_step(
+    c_star, first, span, tol
+):
+    """At ``lo`` the curve is ``tol`` short of its tangent at the last point; at ``hi`` it is
+    ``tol`` short of its plateau at the first point."""
+    iterations = [0.0, first, first * (1 + span / 2), first * (1 + span)]
+    lo, hi = lc.identifiable_alpha_bounds(iterations, c_star, tol=tol)
+    x_last = lo * iterations[-1] / c_star
+    assert np.tanh(x_last) / x_last == pytest.approx(1 - tol, rel=1e-9)
+    assert np.tanh(hi * first / c_star) == pytest.approx(1 - tol, rel=1e-9)
+    assert 0 < lo < hi
+
+
+def test_identifiable_bounds_reject_bad_input():
+    with pytest.raises(ValueError, match="positive iteration"):
+        lc.identifiable_alpha_bounds([0.0], 3000.0)
+    with pytest.raises(ValueError, match="tol"):
+        lc.identifiable_alpha_bounds([50.0, 100.0], 3000.0, tol=0.7)
+    with pytest.raises(ValueError, match="c_star"):
+        lc.identifiable_alpha_bounds([50.0, 100.0], -1.0)
+
+
+def test_geometric_mi_ratio_is_the_ratio_of_geometric_means():
+    surv, pop = [2.0, 8.0], [1.0, 2.0, 8.0, 4.0]
+    assert lc.mi_ratio(surv, pop, mean="geometric") == pytest.approx(4.0 / 8.0**0.5)
+    with pytest.raises(ValueError, match="mean must be"):
+        lc.mi_ratio(surv, pop, mean="median")
+    with pytest.raises(ValueError, match="alphas > 0"):
+        lc.mi_ratio([0.0], pop, mean="geometric")

@@ -4,6 +4,8 @@
 talking to trainers and evolvers only through the Protocols in :mod:`adacontrol.protocols`.
 """
 
+from adacontrol import mi
+from adacontrol.mi import MI_RULES
 from adacontrol.protocols import CurveTrainer, Evolver
 from adacontrol.schedules import (
     AdaControl,
@@ -18,6 +20,7 @@ from adacontrol.schedules import (
 __version__ = "0.1.0"
 
 __all__ = [
+    "MI_RULES",
     "AdaControl",
     "CurveTrainer",
     "Evolver",
@@ -28,4 +31,5 @@ __all__ = [
     "__version__",
     "curve_prefix",
     "fitness_at",
+    "mi",
 ]

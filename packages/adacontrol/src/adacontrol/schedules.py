@@ -14,7 +14,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-import learncurve as lc
+from adacontrol import mi
 from adacontrol.protocols import CurveTrainer, Evolver
 
 SURVIVOR_RULES = ("prefix", "evogym")
@@ -93,11 +93,11 @@ class Schedule:
         self,
         survivor_rule: str = "prefix",
         c_star: float = 3000.0,
-        alpha_bounds: tuple[float, float] = lc.DEFAULT_ALPHA_BOUNDS,
+        mi_rule: str = "paper",
     ) -> None:
         self.survivor_rule = _check_rule(survivor_rule)
         self.c_star = float(c_star)
-        self.alpha_bounds = alpha_bounds
+        self.mi_rule = mi.check_rule(mi_rule)
         self.trained: dict = {}  # member id -> budget trained to, across generations
         self.kept_fitness: dict = {}  # EvoGym rule: fitness survivors keep
 
@@ -117,10 +117,8 @@ class Schedule:
         return np.array(out)
 
     def _alphas(self, trainer, ids, budget_of):
-        its, rets = zip(*(curve_prefix(trainer, i, budget_of(i)) for i in ids), strict=True)
-        return lc.fit_curves(
-            list(its), list(rets), c_star=self.c_star, alpha_bounds=self.alpha_bounds
-        )
+        curves = [curve_prefix(trainer, i, budget_of(i)) for i in ids]
+        return mi.fit_mi(curves, self.c_star, self.mi_rule)
 
     def _finish(self, record, trainer, evolver, fitness, survivors, budget_of):
         ids = [m.id for m in evolver.members]
@@ -128,9 +126,9 @@ class Schedule:
         for i, m in enumerate(ids):
             record.fitness[m] = float(fitness[i])
             record.budgets[m] = int(budget_of(m))
-            record.alpha[m] = float(fits.alpha[i])
-            record.potential[m] = float(fits.A[i])
-            record.status[m] = fits.status[i].value
+            record.alpha[m] = fits[i].alpha
+            record.potential[m] = fits[i].A
+            record.status[m] = fits[i].status.value
         record.survivors = tuple(ids[i] for i in survivors)
         for i in survivors:
             self.kept_fitness[ids[i]] = float(fitness[i])
@@ -165,9 +163,9 @@ class AdaControl(Schedule):
     Train the population to ``L``; pseudo-select survivors by fitness at the current budget
     C; fit ``alpha`` of every member on its curve up to C; ``r = mean alpha(survivors) /
     mean alpha(population)``; while ``r > r_thr`` and ``C < U``, train everyone ``I`` more
-    iterations and repeat; then commit the last selection. Members whose alpha is not
-    determined (flat or fewer than two points) are left out of both means; linear and
-    saturated fits count with their bound values (learncurve's statuses).
+    iterations and repeat; then commit the last selection. Which alphas count and how they
+    are averaged is ``mi_rule`` (:mod:`adacontrol.mi`): the paper's plain means with linear and
+    saturated fits at learncurve's bounds, or the robust rule.
     """
 
     name = "adacontrol"
@@ -191,14 +189,11 @@ class AdaControl(Schedule):
         self.L, self.U, self.I, self.r_thr = int(L), int(U), int(I), float(r_thr)
 
     def ratio(self, alphas: np.ndarray, survivors: np.ndarray) -> tuple[float, float, float]:
-        """``(r, mean alpha of survivors, mean alpha of all)`` over determined alphas."""
-        ok = np.isfinite(alphas)
-        surv = np.zeros(alphas.size, dtype=bool)
-        surv[survivors] = True
-        if not (ok & surv).any() or not ok.any():
-            return math.nan, math.nan, math.nan
-        ms, mp = float(alphas[ok & surv].mean()), float(alphas[ok].mean())
-        return lc.mi_ratio(alphas[ok & surv], alphas[ok]), ms, mp
+        """``(r, MI of survivors, MI of all)`` under the schedule's ``mi_rule``."""
+        alphas = np.asarray(alphas, dtype=float)
+        surv = alphas[np.asarray(survivors, dtype=int)]
+        rule = self.mi_rule
+        return mi.mi_ratio(surv, alphas, rule), mi.mean_mi(surv, rule), mi.mean_mi(alphas, rule)
 
     def run_generation(self, trainer: CurveTrainer, evolver: Evolver) -> GenerationRecord:
         asked = evolver.ask()
@@ -211,7 +206,7 @@ class AdaControl(Schedule):
             fitness = self._fitness(trainer, evolver, lambda m, C=C: C)
             survivors = evolver.select(fitness)
             ids = [m.id for m in evolver.members]
-            alphas = self._alphas(trainer, ids, lambda m, C=C: C).alpha
+            alphas = [f.alpha for f in self._alphas(trainer, ids, lambda m, C=C: C)]
             r, ms, mp = self.ratio(alphas, survivors)
             record.steps.append(PseudoStep(C, r, tuple(ids[i] for i in survivors), ms, mp))
             if not (r > self.r_thr and C < self.U):  # NaN r (nothing determined) stops too

@@ -117,6 +117,11 @@ def _progress_options(f):
 @click.option("--I", "I", type=int, help="AdaControl: iterations per pseudo step.")
 @click.option("--r-thr", "r_thr", type=float, help="AdaControl: MI-ratio threshold.")
 @click.option("--c-star", "c_star", type=float, help="C* of the learning-curve model.")
+@click.option(
+    "--mi-rule",
+    type=click.Choice(["paper", "robust"]),
+    help="Which alphas count as MI and how they average (AdaControl's ratio).",
+)
 @click.option("--survivor-rule", type=click.Choice(["prefix", "evogym"]))
 @click.option("--fit-increment", type=int, help="FitControl: iterations per increment.")
 @click.option("--fit-min", type=int, help="FitControl: first budget.")

@@ -13,6 +13,8 @@ from dataclasses import dataclass, fields
 from pathlib import Path
 from typing import Any
 
+import adacontrol as ac
+
 TASKS = ("Walker-v0", "Carrier-v0", "Pusher-v0", "BridgeWalker-v0")
 SEARCHES = ("ga", "morphvae", "laser")
 
@@ -45,6 +47,10 @@ class RunConfig:
     """AdaControl: keep training while mean MI of survivors / of population exceeds this."""
     c_star: float = 3000.0
     """C* of the learning-curve model ``A tanh(alpha C / C*)``."""
+    mi_rule: str = "paper"
+    """Which fitted alphas count as MI and how they are averaged (``adacontrol.mi``):
+    ``paper`` (plain means, linear/saturated fits at learncurve's 1e-3/1e3 bounds) or
+    ``robust`` (alphas censored at what a curve's points identify, geometric means)."""
     survivor_rule: str = "prefix"
     """``prefix`` (survivors' fitness read from their curve at the budget) or ``evogym``."""
     fit_increment: int = 100
@@ -117,6 +123,10 @@ class RunConfig:
             (self.r_thr > 0, f"r_thr must be > 0, got {self.r_thr}"),
             (self.c_star > 0, f"c_star must be > 0, got {self.c_star}"),
             (self.survivor_rule in ("prefix", "evogym"), "survivor_rule: prefix or evogym"),
+            (
+                self.mi_rule in ac.MI_RULES,
+                f"unknown mi_rule {self.mi_rule!r}; choose one of {', '.join(ac.MI_RULES)}",
+            ),
             (self.fit_increment >= 1, f"fit_increment must be >= 1, got {self.fit_increment}"),
             (
                 1 <= self.fit_min <= self.fit_max,

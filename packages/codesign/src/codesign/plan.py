@@ -279,6 +279,13 @@ def _reduced() -> StudyPlan:
         grids=(
             {"schedule": (*schedules, "adacontrol", "fitcontrol:0.05"), "seed": (0, 1, 2)},
             {"schedule": ("adacontrol",), "r_thr": tuple(THRESHOLDS), "seed": (0,)},
+            {"schedule": ("adacontrol",), "mi_rule": ("robust",), "seed": (0, 1, 2)},
+            {
+                "schedule": ("adacontrol",),
+                "mi_rule": ("robust",),
+                "r_thr": tuple(THRESHOLDS),
+                "seed": (0,),
+            },
         ),
         reevaluate=Reevaluation(3000 // scale, 0.25),
         name="reduced",
@@ -286,8 +293,9 @@ def _reduced() -> StudyPlan:
         "to finish in about two hours on a 2-core machine: C* 150, L 25, U 100, I 5, fixed\n"
         "C in {10, 25, 50, 100, 150}, FitControl 25..100 by 5, re-evaluation with 150\n"
         "iterations (top 25 %). 30 bodies per run (population 10), seeds 0-2, and the\n"
-        "threshold sweep on seed 0. Walker-v0 because its learning curves rise within 150\n"
-        "iterations, where the paper's tasks barely start: the questions are about C / C*.",
+        "threshold sweep on seed 0; AdaControl again with the robust MI rule (seeds 0-2 and\n"
+        "the sweep). Walker-v0 because its learning curves rise within 150 iterations,\n"
+        "where the paper's tasks barely start: the questions are about C / C*.",
     )
 
 

@@ -26,7 +26,7 @@ from codesign.workers import WorkerError, executor
 def make_schedule(cfg: RunConfig):
     """The adacontrol schedule a config names."""
     kind, _, arg = cfg.schedule.partition(":")
-    common = {"survivor_rule": cfg.survivor_rule, "c_star": cfg.c_star}
+    common = {"survivor_rule": cfg.survivor_rule, "c_star": cfg.c_star, "mi_rule": cfg.mi_rule}
     if kind == "adacontrol":
         return ac.AdaControl(L=cfg.L, U=cfg.U, I=cfg.I, r_thr=cfg.r_thr, **common)
     if kind == "fixed":

@@ -14,7 +14,12 @@ from learncurve._fit import (
     fit_curve,
     fit_curves,
 )
-from learncurve._metrics import convergence_iteration, mi_ratio, predict
+from learncurve._metrics import (
+    convergence_iteration,
+    identifiable_alpha_bounds,
+    mi_ratio,
+    predict,
+)
 
 __version__ = "0.1.0"
 
@@ -28,6 +33,7 @@ __all__ = [
     "convergence_iteration",
     "fit_curve",
     "fit_curves",
+    "identifiable_alpha_bounds",
     "mi_ratio",
     "predict",
 ]

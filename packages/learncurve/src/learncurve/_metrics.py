@@ -1,12 +1,16 @@
-"""Curve-derived quantities used by the paper: predictions, convergence iteration, MI ratio."""
+"""Curve-derived quantities used by the paper: predictions, convergence iteration, MI ratio,
+and the range of alpha a curve's evaluation points can identify."""
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 from numpy.typing import ArrayLike
+from scipy import optimize
 
 from learncurve._fit import CurveFit, FitStatus
-from learncurve._validate import as_curve, as_vector
+from learncurve._validate import as_curve, as_vector, check_c_star
 
 
 def predict(fit: CurveFit, iterations: ArrayLike) -> np.ndarray:
@@ -51,11 +55,18 @@ def convergence_iteration(iterations: ArrayLike, returns: ArrayLike, tol: float 
     return float(it[np.argmax(reached)])
 
 
-def mi_ratio(alpha_survivors: ArrayLike, alpha_population: ArrayLike) -> float:
+def mi_ratio(
+    alpha_survivors: ArrayLike, alpha_population: ArrayLike, mean: str = "arithmetic"
+) -> float:
     """AdaControl's statistic ``r = mean(alpha of survivors) / mean(alpha of population)``.
 
+    ``mean="arithmetic"`` is the paper's; ``"geometric"`` (``exp`` of the mean of
+    ``log alpha``) bounds what one member can do to ``r`` when alphas are censored at the
+    ends of an identifiable range (see :func:`identifiable_alpha_bounds`).
+
     Raises:
-        ValueError: an empty or non-finite input, or a population mean that is not > 0.
+        ValueError: an empty or non-finite input, a population mean that is not > 0, or a
+            non-positive alpha with the geometric mean.
     """
     surv = as_vector(np.atleast_1d(np.asarray(alpha_survivors, dtype=float)), "alpha_survivors")
     pop = as_vector(np.atleast_1d(np.asarray(alpha_population, dtype=float)), "alpha_population")
@@ -63,7 +74,45 @@ def mi_ratio(alpha_survivors: ArrayLike, alpha_population: ArrayLike) -> float:
         raise ValueError("alpha_survivors is empty: the ratio needs at least one survivor")
     if pop.size == 0:
         raise ValueError("alpha_population is empty: the ratio needs at least one member")
+    if mean == "geometric":
+        if (surv <= 0).any() or (pop <= 0).any():
+            raise ValueError("the geometric mean needs alphas > 0")
+        return math.exp(float(np.log(surv).mean()) - float(np.log(pop).mean()))
+    if mean != "arithmetic":
+        raise ValueError(f"mean must be 'arithmetic' or 'geometric', got {mean!r}")
     mean_pop = float(pop.mean())
     if mean_pop <= 0.0:
         raise ValueError(f"mean of alpha_population must be > 0, got {mean_pop!r}")
     return float(surv.mean()) / mean_pop
+
+
+def _linear_limit(tol: float) -> float:
+    """The x below which ``tanh(x)`` is within ``tol`` (relative) of its tangent ``x``."""
+    return optimize.brentq(lambda x: math.tanh(x) / x - (1.0 - tol), 1e-9, 20.0, xtol=1e-14)
+
+
+def identifiable_alpha_bounds(
+    iterations: ArrayLike, c_star: float = 3000.0, tol: float = 0.05
+) -> tuple[float, float]:
+    """The alphas that evaluations at ``iterations`` can tell apart from a line or a step.
+
+    Below ``lo``, ``tanh(alpha C / C*)`` stays within ``tol`` (relative) of its tangent up
+    to the last iteration: the curve looks linear and only ``A alpha`` is seen. Above ``hi``,
+    it is within ``tol`` of its plateau already at the first positive iteration: the curve
+    looks like a step and only ``A`` is seen. Fitting with these bounds puts such curves at
+    the edge of what their points say instead of at an arbitrary ``1e-3`` or ``1e3``.
+
+    Raises:
+        ValueError: no positive iteration, a ``c_star`` that is not > 0, or ``tol`` outside
+            (0, 0.5).
+    """
+    c_star = check_c_star(c_star)
+    if not 0.0 < float(tol) < 0.5:
+        raise ValueError(f"tol must be in (0, 0.5), got {tol!r}")
+    it = as_vector(np.atleast_1d(np.asarray(iterations, dtype=float)), "iterations")
+    positive = it[it > 0]
+    if positive.size == 0:
+        raise ValueError("identifiable_alpha_bounds needs at least one positive iteration")
+    lo = _linear_limit(float(tol)) * c_star / float(positive.max())
+    hi = math.atanh(1.0 - float(tol)) * c_star / float(positive.min())
+    return lo, hi

@@ -1,0 +1,142 @@
+"""AdaControl's MI ratio on real learning curves: how often r, and the decision to train on,
+hinges on fits at a bound, and what the robust rule (adacontrol.mi) changes.
+
+For every pseudo step of every AdaControl run in the given run or study folders, refits the
+members' curves up to the step's budget under both rules and prints, per step: how many fits
+sit at a bound (linear or saturated), r under the paper's rule, r with the bound fits left
+out, r under the robust rule, and whether each would train on (r > r_thr). Writes the rows to
+``--csv`` if given.
+
+    python benchmarks/ratio_robustness.py /work/studies/reduced --csv ratio.csv
+"""
+
+from __future__ import annotations
+
+import argparse
+import csv
+import json
+import math
+import sqlite3
+from pathlib import Path
+
+import numpy as np
+
+import adacontrol as ac
+from codesign import study
+from codesign.store import RunStore
+
+
+def run_folders(paths: list[str]) -> list[Path]:
+    out: list[Path] = []
+    for p in map(Path, paths):
+        out += study.run_folders(p) if study.is_study(p) else [p]
+    return out
+
+
+def steps_of(folder: Path) -> list[dict]:
+    """Every stored pseudo step of an AdaControl run, with its members' curves."""
+    with RunStore.open(folder) as store:
+        cfg = store.config
+        if cfg.schedule != "adacontrol":
+            return []
+        curves = store.curves("run")
+    conn = sqlite3.connect(folder / "run.sqlite")
+    steps = conn.execute(
+        "SELECT generation, step, budget, ratio, survivors FROM pseudo_steps ORDER BY 1, 2"
+    ).fetchall()
+    members = {
+        g: [b for (b,) in conn.execute(
+            "SELECT body_id FROM evaluations WHERE generation=? ORDER BY body_id", (g,))]
+        for g in {s[0] for s in steps}
+    }  # fmt: skip
+    conn.close()
+    out = []
+    for generation, step, budget, stored_r, survivors in steps:
+        ids = members[generation]
+        surv = [int(x) for x in json.loads(survivors)]
+        prefix = []
+        for b in ids:
+            pts = [(it, v) for it, v in curves.get(b, []) if it <= budget]
+            prefix.append(([p[0] for p in pts], [p[1] for p in pts]))
+        out.append(
+            {"run": folder.name, "cfg": cfg, "generation": generation, "step": step,
+             "budget": budget, "stored_r": stored_r, "ids": ids, "survivors": surv,
+             "curves": prefix}
+        )  # fmt: skip
+    return out
+
+
+def analyse(step: dict) -> dict:
+    cfg, ids, surv = step["cfg"], step["ids"], set(step["survivors"])
+    in_surv = [i in surv for i in ids]
+    row = {k: step[k] for k in ("run", "generation", "step", "budget")}
+    paper = ac.mi.fit_mi(step["curves"], cfg.c_star, "paper")
+    robust = ac.mi.fit_mi(step["curves"], cfg.c_star, "robust")
+    status = [f.status.value for f in paper]
+    at_bound = [s in ("linear", "saturated") for s in status]
+    a_paper = np.array([f.alpha for f in paper])
+    a_id = np.where(at_bound, math.nan, a_paper)
+    a_rob = np.array([f.alpha for f in robust])
+    mask = np.array(in_surv)
+    row.update(
+        members=len(ids),
+        linear=status.count("linear"),
+        saturated=status.count("saturated"),
+        survivors_at_bound=int(np.sum(np.array(at_bound) & mask)),
+        r_paper=ac.mi.mi_ratio(a_paper[mask], a_paper, "paper"),
+        r_identified=ac.mi.mi_ratio(a_id[mask], a_id, "paper"),
+        r_robust=ac.mi.mi_ratio(a_rob[mask], a_rob, "robust"),
+        r_thr=cfg.r_thr,
+    )
+    row["stored_r_matches"] = bool(
+        math.isclose(row["r_paper"], step["stored_r"], rel_tol=1e-9)
+        or (math.isnan(row["r_paper"]) and step["stored_r"] is None)
+    )
+    for rule in ("paper", "identified", "robust"):
+        row[f"on_{rule}"] = bool(row[f"r_{rule}"] > cfg.r_thr)
+    return row
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("folders", nargs="+")
+    ap.add_argument("--csv")
+    args = ap.parse_args()
+    rows = []
+    for folder in run_folders(args.folders):
+        with RunStore.open(folder) as store:
+            if store.config.mi_rule != "paper":
+                continue  # the comparison replays the paper rule's own steps
+        rows += [analyse(s) for s in steps_of(folder)]
+    if not rows:
+        raise SystemExit("no pseudo steps of paper-rule AdaControl runs in those folders")
+    print(f"{'run':44s} gen step  C  lin sat sv@b  r_paper r_ident r_robust  on(p/i/r)")
+    for r in rows:
+        flags = "".join("y" if r[f"on_{k}"] else "." for k in ("paper", "identified", "robust"))
+        counts = f"{r['linear']:4d} {r['saturated']:3d} {r['survivors_at_bound']:4d}"
+        ratios = f"{r['r_paper']:8.3g} {r['r_identified']:7.3g} {r['r_robust']:8.3g}"
+        print(f"{r['run']:44s} {r['generation']:3d} {r['step']:4d} {r['budget']:3d} "
+              f"{counts} {ratios}  {flags}")  # fmt: skip
+    n = len(rows)
+    bound = sum(r["linear"] + r["saturated"] for r in rows)
+    members = sum(r["members"] for r in rows)
+    print(f"\n{n} pseudo steps, {members} member fits, {bound} at a bound "
+          f"({100 * bound / members:.0f} %); steps with a survivor at a bound: "
+          f"{sum(r['survivors_at_bound'] > 0 for r in rows)}")  # fmt: skip
+    for rule in ("paper", "identified", "robust"):
+        on = sum(r[f"on_{rule}"] for r in rows)
+        print(f"train on (r > r_thr) under the {rule:10s} rule: {on}/{n} steps")
+    flips = sum(r["on_paper"] != r["on_identified"] for r in rows)
+    print(f"steps whose decision changes when the bound fits are left out: {flips}/{n}")
+    print(f"stored r reproduced by the paper rule: {all(r['stored_r_matches'] for r in rows)}")
+    if args.csv:
+        keys = [k for k in rows[0] if k not in ("cfg",)]
+        with open(args.csv, "w", newline="") as f:
+            w = csv.DictWriter(f, fieldnames=keys)
+            w.writeheader()
+            w.writerows(rows)
+        print(f"wrote {args.csv}")
+
+
+if __name__ == "__main__":
+    main()
