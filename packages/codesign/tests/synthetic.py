@@ -1,4 +1,9 @@
-"""Synthetic run folders with planted numbers, written through the RunStore API."""
+"""Synthetic run folders with planted numbers, written through the RunStore API.
+
+Every planted alpha lives in a real learning curve: a member's curve in the run is
+``peak * tanh(alpha C / C*) / tanh(alpha B / C*)`` at every iteration up to its budget B
+(so its best return, the fitness, is ``peak``), and a re-evaluated body's strong-control
+curve has the same shape up to ``REEVAL_BUDGET``; the report refits them."""
 
 from __future__ import annotations
 
@@ -21,6 +26,17 @@ def grid(code: int) -> np.ndarray:
     return g
 
 
+C_STAR = 20.0  # small, so that short synthetic curves identify alphas in [0.3, 30]
+BUDGET = 10  # a member's budget in generation g is BUDGET + g
+REEVAL_BUDGET = 30
+
+
+def planted_curve(peak: float, alpha: float, budget: int) -> list[tuple[int, float]]:
+    """Points at every iteration 0..budget of a curve with MI ``alpha`` whose best is ``peak``."""
+    scale = peak / np.tanh(alpha * budget / C_STAR)
+    return [(c, float(scale * np.tanh(alpha * c / C_STAR))) for c in range(budget + 1)]
+
+
 def make_run(
     folder: Path,
     generations: list[dict],
@@ -30,17 +46,22 @@ def make_run(
     reeval_alpha: dict[int, float] | None = None,
     grids: dict[int, np.ndarray] | None = None,
     episodes: dict[int, tuple[float, float]] | None = None,
+    task: str = "Walker-v0",
+    curves: dict[int, list] | None = None,
 ) -> Path:
     """``generations``: dicts with ``members`` (ids), ``fitness``, ``alpha`` (dicts by id),
-    ``survivors`` (ids) and ``iterations`` (PPO iterations trained in the generation)."""
+    ``survivors`` (ids) and ``iterations`` (PPO iterations trained in the generation).
+    ``curves`` replaces a body's planted run curve (its last generation's) by the points
+    given."""
     cfg = RunConfig.from_mapping(
         {
-            "task": "Walker-v0",
+            "task": task,
             "schedule": schedule,
+            "c_star": C_STAR,
             "seed": seed,
             "budget": 100,
             "population": 4,
-            "eval_interval": 5,
+            "eval_interval": 1,
         }
     )
     store = RunStore.create(folder, cfg, "test")
@@ -60,7 +81,7 @@ def make_run(
         seen |= set(gen["members"])
         cumulative += gen["iterations"]
         rec = SimpleNamespace(
-            budgets=dict.fromkeys(gen["members"], 10),
+            budgets=dict.fromkeys(gen["members"], BUDGET + g),
             fitness=gen["fitness"],
             alpha=gen["alpha"],
             potential=dict.fromkeys(gen["members"], 1.0),
@@ -72,25 +93,35 @@ def make_run(
         store.commit_generation(g, rec, gen["members"], len(seen), cumulative)
         results = []
         for m in gen["members"]:
-            path = store.controller_path(m, "run", 10 + g)
+            path = store.controller_path(m, "run", BUDGET + g)
             path.write_bytes(b"x")
             energy, ret = (episodes or {}).get(m, (5.0, 1.0))
+            curve = planted_curve(gen["fitness"][m], gen["alpha"][m], BUDGET + g)
             results.append(
                 {
                     "body_id": m,
-                    "budget": 10 + g,
+                    "budget": BUDGET + g,
                     "file": path,
-                    "curve": [(5, gen["fitness"][m] / 2), (10, gen["fitness"][m])],
+                    "curve": (curves or {}).get(m, curve),
                     "episode": {"return": ret, "energy": energy, "steps": 500},
                 }
             )
         store.commit_training("run", results)
     if reeval:
+        strong = []
+        for b, v in reeval.items():
+            path = store.controller_path(b, "reeval", REEVAL_BUDGET)
+            path.write_bytes(b"x")
+            alpha = (reeval_alpha or {}).get(b, 1.0)
+            strong.append({"body_id": b, "budget": REEVAL_BUDGET, "file": path,
+                           "curve": planted_curve(v, alpha, REEVAL_BUDGET),
+                           "episode": {"return": v, "energy": 5.0, "steps": 500}})  # fmt: skip
+        store.commit_training("reeval", strong)
         store.commit_reevaluations(
             [
                 {
                     "body_id": b,
-                    "iterations": 30,
+                    "iterations": REEVAL_BUDGET,
                     "fitness": v,
                     "potential": v,
                     "alpha": (reeval_alpha or {}).get(b, np.nan),

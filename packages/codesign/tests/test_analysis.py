@@ -4,9 +4,11 @@ import math
 
 import numpy as np
 import pytest
+import synthetic
 from scipy import stats
 from synthetic import grid, make_run
 
+import learncurve as lc
 from codesign import analysis as an
 
 
@@ -63,26 +65,34 @@ def test_survivor_ranks_by_hand(tmp_path):
 
 
 def test_mi_per_generation_and_best_so_far(tmp_path):
+    """Each body's alpha is refitted from its curve up to its budget in the generation; the
+    paper rule averages plainly, the robust rule geometrically (the alphas lie inside the
+    identifiable range of these curves, so both recover them)."""
     gens = [
         one_generation([0, 1, 2], [1, 5, 2], alpha=[1, 2, 3], survivors=[1, 2], iterations=30),
-        one_generation([1, 2, 3], [5, 2, 9], alpha=[4, 6, 8], survivors=[1, 3], iterations=10),
+        one_generation([1, 2, 3], [5, 2, 9], alpha=[2, 3, 8], survivors=[1, 3], iterations=10),
     ]
-    run = an.load(make_run(tmp_path / "r", gens))
-    mi = an.mi_per_generation(run)
-    assert mi[0]["evaluated_mi"] == 2.0
-    assert mi[1]["evaluated_mi"] == 8.0  # only body 3 is new in generation 1
-    assert mi[0]["survivor_mi"] == 2.5
-    assert mi[1]["survivor_mi"] == 6.0
-    assert mi[1]["survivor_mi_std"] == 2.0
+    folder = make_run(tmp_path / "r", gens)
+    paper = an.mi_per_generation(an.load(folder, mi_rule="paper"))
+    assert [m["evaluated_mi"] for m in paper] == pytest.approx([2.0, 8.0], rel=1e-6)
+    assert [m["survivor_mi"] for m in paper] == pytest.approx([2.5, 5.0], rel=1e-6)
+    assert paper[1]["survivor_mi_std"] == pytest.approx(3.0, rel=1e-6)
+    robust = an.mi_per_generation(an.load(folder))
+    assert [m["evaluated_mi"] for m in robust] == pytest.approx([6 ** (1 / 3), 8.0], rel=1e-6)
+    assert [m["survivor_mi"] for m in robust] == pytest.approx([6**0.5, 4.0], rel=1e-6)
+    assert robust[1]["survivor_mi_std"] == pytest.approx(math.log(2), rel=1e-6)  # of log alpha
+    run = an.load(folder)
     best = an.best_so_far(run)
     assert best == {
         "evaluations": [3, 4],
         "iterations": [30, 40],
-        "best": [5.0, 9.0],
+        "best": [pytest.approx(5.0), pytest.approx(9.0)],
         "measure": "fitness",
     }
     assert an.iterations_per_evaluation(run) == 10.0
-    assert an.convergence_iterations(run) == 40.0  # 5 is not within 5 % of 9
+    assert an.total_iterations(run) == 40.0
+    assert an.mean_budget(run) == pytest.approx((10 + 11 + 11 + 11) / 4)  # largest budgets
+    assert an.compute_to_converge(run) == 40.0  # 5 is not within 5 % of 9
 
 
 def test_high_performer_diversity_over_all_runs(tmp_path):
@@ -132,12 +142,48 @@ def test_mean_std():
     assert all(math.isnan(v) for v in an.mean_std([]))
 
 
-def test_mi_leaves_out_alphas_the_fit_does_not_identify(tmp_path):
-    gen = one_generation([0, 1, 2], [1, 2, 3], alpha=[2.0, 1000.0, 4.0], survivors=[1, 2])
-    gen["status"] = {1: "saturated"}  # alpha at its bound: not a measurement
-    run = an.load(make_run(tmp_path / "r", [gen]))
-    (mi,) = an.mi_per_generation(run)
-    assert mi["evaluated_mi"] == 3.0
-    assert mi["survivor_mi"] == 4.0
-    assert math.isnan(run.mi(1))
-    assert run.mi(2) == 4.0
+def test_mi_rules_on_a_step_and_a_flat_curve(tmp_path):
+    """A flat curve determines no alpha under either rule; a step (learned before the first
+    point) counts at the paper's 1e3 bound or, robustly, at the step limit of its points."""
+    gen = one_generation([0, 1, 2], [1, 2, 3], alpha=[2.0, 1.0, 4.0], survivors=[1, 2])
+    step = [(0, 0.0)] + [(c, 2.0) for c in range(1, 11)]
+    flat = [(c, 0.0) for c in range(11)]
+    folder = make_run(tmp_path / "r", [gen], curves={0: flat, 1: step})
+    hi = lc.identifiable_alpha_bounds(range(11), synthetic.C_STAR)[1]
+    robust, paper = an.load(folder), an.load(folder, mi_rule="paper")
+    assert math.isnan(robust.mi(0))
+    assert math.isnan(paper.mi(0))
+    assert robust.mi(1) == pytest.approx(hi)
+    assert paper.mi(1) > 200  # on the plateau at every point: far above any real speed
+    assert robust.mi(2) == pytest.approx(4.0, rel=1e-6)
+    (mi,) = an.mi_per_generation(robust)
+    assert mi["evaluated_mi"] == pytest.approx((hi * 4.0) ** 0.5, rel=1e-6)
+    (mi,) = an.mi_per_generation(paper)
+    assert mi["evaluated_mi"] == pytest.approx((paper.mi(1) + 4.0) / 2, rel=1e-6)
+
+
+def test_the_convergence_table_is_learncurves_on_the_high_performers(tmp_path):
+    """Table 1: per task and control level, convergence_iteration of the strong-control
+    curves of the top 5 % by true potential, mean and std; the run's own curves (labelled)
+    where nothing was re-evaluated."""
+    ids = list(range(40))
+    tp = {b: 1.0 + b for b in ids}  # top 5 % of 40: bodies 39 and 38
+    alpha = {b: 1.0 + (b % 7) for b in ids}
+    gen = one_generation(ids, [1.0] * 40, alpha=[2.0] * 40)
+    a = make_run(tmp_path / "a", [gen], reeval=tp, reeval_alpha=alpha)
+    b = make_run(tmp_path / "b", [gen], seed=1, reeval=tp, reeval_alpha=alpha)
+    c = make_run(tmp_path / "c", [gen], task="Carrier-v0", schedule="fixed:40")
+    runs = [an.load(f) for f in (a, b, c)]
+    table = an.convergence_table(runs)
+    expect = []
+    for k in (39, 38):
+        points = np.array(synthetic.planted_curve(tp[k], alpha[k], synthetic.REEVAL_BUDGET))
+        expect.append(lc.convergence_iteration(points[:, 0], points[:, 1]))
+    walker = table[("Walker-v0", "fixed:10")]
+    assert walker["n"] == 4  # two bodies tie across the two seeds: top 5 % of 80 is 4
+    assert sorted(walker["values"]) == sorted(expect * 2)
+    assert walker["mean"] == pytest.approx(np.mean(expect))
+    assert walker["curves"] == "strong control"
+    carrier = table[("Carrier-v0", "fixed:40")]
+    assert carrier["curves"] == "run"
+    assert carrier["n"] == 2

@@ -20,6 +20,7 @@ FIGURES = {
     "survivor_ranking.png",
     "diversity.png",
     "mi_vs_cow.png",
+    "threshold_sweep.png",
 }
 
 
@@ -66,7 +67,8 @@ def test_report_writes_every_figure_and_the_numbers(tmp_path):
     assert "Not available" not in md
     assert "fixed:10 (Walker-v0)" in md  # seeds grouped by schedule and task
     assert "Spearman rho" in md
-    assert "convergence iterations" in md
+    assert "Convergence iterations (the paper's Table 1)" in md
+    assert "compute to converge" in md
     assert "± " in md
 
 
@@ -81,6 +83,56 @@ def test_report_says_what_is_missing(tmp_path):
     bad = CliRunner().invoke(main, ["report", str(tmp_path / "none"), "--out", str(out)])
     assert bad.exit_code == 1
     assert "does not exist" in bad.output
+
+
+def test_a_multi_task_study_gets_a_part_and_figures_per_task(tmp_path):
+    """Returns of different tasks are never drawn on one axis: one part per task, figures
+    prefixed by the task, and Table 1 with one row per task."""
+    ids = list(range(20))  # the top 5 % of a task's 40 bodies: two, so diversity exists
+    gen = one_generation(ids, [1.0 + b for b in ids], alpha=[1.0 + b % 4 for b in ids])
+    folders = [
+        make_run(tmp_path / f"{task}-{schedule}", [gen], task=task, schedule=schedule,
+                 reeval={b: 2.0 + b + 10 * (schedule == "adacontrol") for b in ids})
+        for task in ("Walker-v0", "Carrier-v0")
+        for schedule in ("fixed:10", "adacontrol")
+    ]  # fmt: skip
+    out = tmp_path / "report"
+    res = CliRunner().invoke(main, ["report", *map(str, folders), "--out", str(out)])
+    assert res.exit_code == 0, res.output
+    md = (out / "report.md").read_text()
+    assert "## Walker-v0" in md
+    assert "## Carrier-v0" in md
+    images = set(re.findall(r"\]\(([\w.-]+\.png)\)", md))
+    for prefix in ("walker-v0-", "carrier-v0-"):
+        assert {name.removeprefix(prefix) for name in images if name.startswith(prefix)} == FIGURES
+    assert len(images) == 2 * len(FIGURES)
+    table = md.split("Convergence iterations (the paper's Table 1)")[1].split("## Walker")[0]
+    assert "| task | fixed:10 | adacontrol |" in table
+    assert "| Walker-v0 |" in table
+    assert "| Carrier-v0 |" in table
+
+
+def test_a_one_generation_run_draws_visible_points(tmp_path, monkeypatch):
+    """Short series get a marker at each point: a one-point best-so-far curve is not a line
+    of zero length."""
+    from codesign import report
+
+    drawn = {}
+
+    def keep(fig, out, name):
+        drawn[name] = [line for ax in fig.axes for line in ax.get_lines()]
+        return name
+
+    monkeypatch.setattr(report, "_save", keep)
+    folder = make_run(tmp_path / "r", [one_generation([0, 1, 2, 3], [1.0, 2.0, 3.0, 4.0])])
+    report.build([folder], tmp_path / "out")
+    series = [line for line in drawn["best_vs_compute.png"] if len(line.get_xdata()) >= 1]
+    assert series
+    for line in series:
+        assert len(line.get_xdata()) == 1
+        assert line.get_marker() not in (None, "None", "", " ")
+    for line in drawn["learning_curves.png"]:
+        assert line.get_marker() not in (None, "None", "", " ")  # 11 points each
 
 
 def test_render_a_real_run(tmp_path):

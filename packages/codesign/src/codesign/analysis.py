@@ -4,10 +4,12 @@ Terms: a body's *fitness* is what selection saw (best evaluation return up to it
 under the run's schedule); its *true potential* is its best evaluation return when retrained
 from scratch with strong control (``codesign reevaluate``); *MI* is the fitted ``alpha`` of
 ``A tanh(alpha C / C*)``: from the strong-control curve when the body was re-evaluated, else
-from its curve in the run, and only where the fit identifies alpha (learncurve status ``ok``
-or ``declining``; a curve that is flat, linear or saturated from its first point puts alpha at
-a bound, which would swamp any mean). Every function says what it returns when the data is
-missing instead of failing.
+from its curve in the run, fitted and averaged under one MI rule (``adacontrol.mi``, the
+one AdaControl's ratio uses; ``robust`` by default, ``paper`` on request). *Iterations*: a
+body trained to budget C ran PPO iterations 0..C (EvoGym v1's loop), C + 1 updates with a
+curve point after iterations 0, k, 2k, ..., C; compute (``iterations_trained``, cumulative
+iterations) counts those updates, budgets count C. Every function says what it returns when
+the data is missing instead of failing.
 """
 
 from __future__ import annotations
@@ -19,11 +21,13 @@ from dataclasses import dataclass, field
 import numpy as np
 from scipy import stats
 
+import adacontrol as ac
+import learncurve as lc
 import morph_evolve as me
 from codesign.config import RunConfig
 from codesign.store import RunStore
 
-IDENTIFIED = ("ok", "declining")  # learncurve statuses that determine alpha
+DEFAULT_MI_RULE = "robust"
 
 
 @dataclass
@@ -40,6 +44,8 @@ class RunData:
     episodes: list[dict]
     reeval: dict[int, dict]
     final: dict[int, dict] = field(default_factory=dict)  # last evaluation row per body
+    mi_rule: str = DEFAULT_MI_RULE  # how the report fits and averages MI (adacontrol.mi)
+    _mi: dict[int, float] = field(default_factory=dict, repr=False)
 
     @property
     def group(self) -> tuple[str, str]:
@@ -48,8 +54,10 @@ class RunData:
         GA are named first (``morphvae fixed:1000``)."""
         cfg = self.config
         label = cfg.schedule
+        if cfg.schedule == "adacontrol" and cfg.mi_rule != RunConfig.mi_rule:
+            label += f" mi={cfg.mi_rule}"
         if cfg.schedule == "adacontrol" and cfg.r_thr != RunConfig.r_thr:
-            label = f"adacontrol r_thr={cfg.r_thr:g}"
+            label += f" r_thr={cfg.r_thr:g}"
         if cfg.search != "ga":
             label = f"{cfg.search} {label}"
         return (cfg.task, label)
@@ -58,17 +66,22 @@ class RunData:
         r = self.reeval.get(body)
         return r["fitness"] if r else math.nan
 
+    def curve(self, body: int) -> tuple[np.ndarray, np.ndarray]:
+        """The body's strong-control curve when re-evaluated, else its curve in the run."""
+        pts = self.reeval_curves.get(body) or self.curves.get(body) or []
+        arr = np.array(pts, float).reshape(-1, 2)
+        return arr[:, 0], arr[:, 1]
+
     def mi(self, body: int) -> float:
-        """Strong-control alpha when re-evaluated, else the alpha of the run's last fit;
-        NaN where that fit does not identify alpha."""
-        r = self.reeval.get(body)
-        if r is not None:
-            return r["alpha"] if r["status"] in IDENTIFIED else math.nan
-        f = self.final.get(body)
-        return f["alpha"] if f is not None and f["status"] in IDENTIFIED else math.nan
+        """Alpha of :meth:`curve` under the report's MI rule (NaN when it determines none)."""
+        if body not in self._mi:
+            it, ret = self.curve(body)
+            fits = ac.mi.fit_mi([(it, ret)], self.config.c_star, self.mi_rule) if it.size else []
+            self._mi[body] = fits[0].alpha if fits else math.nan
+        return self._mi[body]
 
 
-def load(folder) -> RunData:
+def load(folder, mi_rule: str = DEFAULT_MI_RULE) -> RunData:
     with RunStore.open(folder) as s:
         data = RunData(
             folder=str(folder),
@@ -80,6 +93,7 @@ def load(folder) -> RunData:
             reeval_curves=s.curves("reeval"),
             episodes=s.episodes("run"),
             reeval=s.reevaluations(),
+            mi_rule=ac.mi.check_rule(mi_rule),
         )
     for row in data.evaluations:
         data.final[row["body_id"]] = row
@@ -164,24 +178,29 @@ def survivor_ranks(run: RunData) -> list[dict]:
 
 
 def mi_per_generation(run: RunData) -> list[dict]:
-    """Per generation: mean MI of the bodies first evaluated in it, and mean and std of the
-    survivors' MI (from the generation's own fits; identified alphas only)."""
+    """Per generation: MI of the bodies first evaluated in it, and MI of the survivors with
+    the spread of their alphas, each body fitted on its curve up to its budget in that
+    generation, under the report's MI rule (means as the rule takes them)."""
     out = []
+    rule = run.mi_rule
     for g in sorted(run.generations):
         rows = [r for r in run.evaluations if r["generation"] == g]
-        alpha = [r["alpha"] if r["status"] in IDENTIFIED else math.nan for r in rows]
+        curves = []
+        for r in rows:
+            pts = [p for p in run.curves.get(r["body_id"], []) if p[0] <= r["budget"]]
+            curves.append(([p[0] for p in pts], [p[1] for p in pts]))
+        alpha = [f.alpha for f in ac.mi.fit_mi(curves, run.config.c_star, rule)]
         new = [a for a, r in zip(alpha, rows, strict=True)
                if run.bodies[r["body_id"]]["generation"] == g]  # fmt: skip
         surv = np.array([a for a, r in zip(alpha, rows, strict=True) if r["survived"]], float)
         surv = surv[np.isfinite(surv)]
-        new = np.array(new, float)
-        new = new[np.isfinite(new)]
+        spread = np.log(surv) if rule == "robust" else surv  # geometric rule: spread of log
         out.append(
             {
                 "generation": g,
-                "evaluated_mi": float(new.mean()) if new.size else math.nan,
-                "survivor_mi": float(surv.mean()) if surv.size else math.nan,
-                "survivor_mi_std": float(surv.std()) if surv.size else math.nan,
+                "evaluated_mi": ac.mi.mean_mi(new, rule),
+                "survivor_mi": ac.mi.mean_mi(surv, rule),
+                "survivor_mi_std": float(spread.std()) if surv.size else math.nan,
             }
         )
     return out
@@ -212,16 +231,33 @@ def best_so_far(run: RunData, use_true: bool | None = None) -> dict:
 
 
 def iterations_per_evaluation(run: RunData) -> float:
-    """Average PPO iterations spent per evaluated body over the whole run."""
+    """PPO iterations (updates) spent per evaluated body over the whole run: C + 1 for a
+    body trained to budget C."""
     if not run.generations:
         return math.nan
     last = run.generations[max(run.generations)]
     return last["cumulative_iterations"] / max(len(run.bodies), 1)
 
 
-def convergence_iterations(run: RunData, tolerance: float = 0.05) -> float:
-    """Cumulative PPO iterations when the best-so-far first came within ``tolerance`` of its
-    final peak (NaN without data)."""
+def total_iterations(run: RunData) -> float:
+    """PPO iterations (updates) the run spent in all (NaN without a generation)."""
+    if not run.generations:
+        return math.nan
+    return float(run.generations[max(run.generations)]["cumulative_iterations"])
+
+
+def mean_budget(run: RunData) -> float:
+    """Mean over bodies of the largest budget each was trained to (the schedule's C)."""
+    budgets: dict[int, int] = {}
+    for r in run.evaluations:
+        budgets[r["body_id"]] = max(budgets.get(r["body_id"], 0), r["budget"])
+    return float(np.mean(list(budgets.values()))) if budgets else math.nan
+
+
+def compute_to_converge(run: RunData, tolerance: float = 0.05) -> float:
+    """Cumulative PPO iterations when the run's best-so-far first came within ``tolerance``
+    of its final peak (NaN without data). Not the paper's convergence iterations: see
+    :func:`convergence_table`."""
     b = best_so_far(run)
     best = np.array(b["best"], float)
     if not np.isfinite(best).any():
@@ -229,6 +265,57 @@ def convergence_iterations(run: RunData, tolerance: float = 0.05) -> float:
     peak = np.nanmax(best)
     reached = np.flatnonzero(best >= peak - tolerance * abs(peak))
     return float(b["iterations"][int(reached[0])])
+
+
+def high_performers(runs: Sequence[RunData], top: float = 0.05) -> tuple[list, str]:
+    """The top ``top`` fraction (at least one) of the bodies of ``runs`` as ``(run, body)``
+    pairs, by true potential among re-evaluated bodies, or by fitness when none is; and
+    the measure used."""
+    use_true = any(r.reeval for r in runs)
+    scored = []
+    for r in runs:
+        for b in r.reeval if use_true else r.final:
+            v = r.true_potential(b) if use_true else r.final[b]["fitness"]
+            if math.isfinite(v):
+                scored.append((v, r, b))
+    scored.sort(key=lambda t: -t[0])
+    n = max(1, math.ceil(top * len(scored))) if scored else 0
+    return [(r, b) for _, r, b in scored[:n]], "true potential" if use_true else "fitness"
+
+
+def convergence_table(runs: Sequence[RunData], top: float = 0.05, tolerance: float = 0.05):
+    """The paper's Table 1: per (task, schedule) group, the convergence iteration
+    (``learncurve.convergence_iteration``: first iteration within ``tolerance`` of the
+    curve's own peak) of each high performer's strong-control curve, or of its curve in the
+    run when the group has no re-evaluation (``curves`` says which); mean, std and n."""
+    out = {}
+    for key, group in group_runs(runs).items():
+        chosen, _ = high_performers(group, top)
+        values, own = [], False
+        for r, b in chosen:
+            it, ret = r.curve(b)
+            own = own or b not in r.reeval
+            if it.size:
+                values.append(lc.convergence_iteration(it, ret, tol=tolerance))
+        m, sd = mean_std(values)
+        out[key] = {"mean": m, "std": sd, "n": len(values), "values": values,
+                    "curves": "run" if own else "strong control"}  # fmt: skip
+    return out
+
+
+def threshold_sweep(runs: Sequence[RunData], top: float = 0.05) -> list[dict]:
+    """AdaControl groups of one task: r_thr, MI rule, mean total PPO iterations over seeds and
+    the diversity of the group's top bodies (as :func:`high_performer_diversity`)."""
+    div = high_performer_diversity(runs, top)["groups"]
+    out = []
+    for key, group in group_runs(runs).items():
+        cfg = group[0].config
+        if cfg.schedule != "adacontrol":
+            continue
+        out.append({"group": key, "r_thr": cfg.r_thr, "mi_rule": cfg.mi_rule,
+                    "iterations": float(np.mean([total_iterations(r) for r in group])),
+                    "diversity": div[key]["diversity"], "bodies": div[key]["bodies"]})  # fmt: skip
+    return sorted(out, key=lambda d: (d["mi_rule"], d["r_thr"]))
 
 
 def high_performer_diversity(runs: Sequence[RunData], top: float = 0.05) -> dict:

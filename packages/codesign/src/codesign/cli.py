@@ -300,13 +300,21 @@ def export(folder, fmt, table, out) -> None:
     show_default=True,
     help="Folder for report.md and the PNG figures.",
 )
-def report(folders, out) -> None:
-    """The paper's analyses of one or more run folders: report.md with PNG figures. Runs of
-    one schedule and task (several seeds) are aggregated as mean and standard deviation."""
+@click.option(
+    "--mi-rule",
+    type=click.Choice(["robust", "paper"]),
+    default="robust",
+    show_default=True,
+    help="How MI statistics fit and average alphas (adacontrol.mi).",
+)
+def report(folders, out, mi_rule) -> None:
+    """The paper's analyses of one or more run or study folders: report.md with PNG figures,
+    one part per task. Runs of one schedule and task (several seeds) are aggregated as mean
+    and standard deviation."""
     from codesign.report import build
 
     try:
-        md = build(folders, out)
+        md = build(folders, out, mi_rule=mi_rule)
     except EXPECTED as exc:
         _fail(exc)
     click.echo(f"report: {md}")

@@ -1,8 +1,11 @@
 """``codesign report``: the paper's figures and tables for a set of run folders.
 
-Each section draws one PNG (matplotlib, headless) and writes its caption and the numbers
-behind it into ``report.md``; a section whose data is missing (say, no re-evaluation yet)
-says so in the report instead of failing.
+Returns of different tasks are not comparable, so the report has one part per task, and
+every figure and table in it compares schedules, searches and thresholds within that task;
+only the convergence table (the paper's Table 1: rows tasks, columns control levels) spans
+tasks. Each section draws one PNG (matplotlib, headless) and writes its caption and the
+numbers behind it into ``report.md``; a section whose data is missing (say, no
+re-evaluation yet) says so instead of failing.
 """
 
 from __future__ import annotations
@@ -16,6 +19,14 @@ import numpy as np
 
 from codesign import analysis as an
 from codesign.store import StoreError
+
+
+@dataclass(frozen=True)
+class Place:
+    """Where a task's figures go: ``folder/<prefix><name>.png``."""
+
+    folder: Path
+    prefix: str = ""
 
 
 @dataclass
@@ -45,8 +56,24 @@ MARKERS = "osD^vP*X<>"
 
 
 def _colors(groups) -> dict:
-    cmap = _plt().get_cmap("tab10")
-    return {k: cmap(i % 10) for i, k in enumerate(groups)}
+    cmap = _plt().get_cmap("tab10" if len(groups) <= 10 else "tab20")
+    return {k: cmap(i % cmap.N) for i, k in enumerate(groups)}
+
+
+FEW_POINTS = 30  # series with at most this many points get a marker at each point
+
+
+def _points(n: int) -> dict:
+    """Line style keywords that keep a short series visible (one point is a marker)."""
+    return {"marker": "o", "markersize": 4} if n <= FEW_POINTS else {}
+
+
+def _legend(ax, n_groups: int) -> None:
+    """Inside the axes for a few groups, beside them for a study's many."""
+    if n_groups <= 6:
+        ax.legend(fontsize=8)
+    else:
+        ax.legend(fontsize=7, loc="upper left", bbox_to_anchor=(1.01, 1.0), borderaxespad=0)
 
 
 def _marker(colors: dict, key) -> str:
@@ -71,9 +98,10 @@ def _integer_x(*axes) -> None:
         ax.xaxis.set_major_locator(MaxNLocator(integer=True))
 
 
-def _save(fig, out: Path, name: str) -> str:
+def _save(fig, out: Place, name: str) -> str:
     fig.tight_layout()
-    fig.savefig(out / name)
+    name = f"{out.prefix}{name}"
+    fig.savefig(out.folder / name, bbox_inches="tight")
     _plt().close(fig)
     return name
 
@@ -90,7 +118,7 @@ def mi_vs_potential(runs, groups, colors, out) -> Section:
         "MI vs true potential",
         "MI (alpha of the strong-control learning curve) against true potential of the "
         "re-evaluated bodies (by default the top 5 % by fitness), per schedule, with "
-        "Spearman's rho; bodies whose fit does not identify alpha are left out.",
+        "Spearman's rho. MI under the report's MI rule (see the top of the report).",
     )
     rows, plt = [], _plt()
     fig, ax = plt.subplots(figsize=(6, 4.2))
@@ -110,7 +138,7 @@ def mi_vs_potential(runs, groups, colors, out) -> Section:
         sec.missing = "no run has re-evaluated bodies yet (run `codesign reevaluate RUN`)."
         return sec
     ax.set(xlabel="MI (alpha)", ylabel="true potential (strong-control return)")
-    ax.legend(fontsize=8)
+    _legend(ax, len(rows))
     sec.image = _save(fig, out, "mi_vs_potential.png")
     sec.body = _table(["schedule", "bodies", "Spearman rho", "p"], rows)
     return sec
@@ -143,7 +171,7 @@ def weak_vs_true(runs, groups, colors, out) -> Section:
         return sec
     ax.plot([lo, hi], [lo, hi], "k--", lw=1)
     ax.set(xlabel="fitness under the run's schedule", ylabel="true potential")
-    ax.legend(fontsize=8)
+    _legend(ax, len(rows))
     sec.image = _save(fig, out, "weak_vs_true.png")
     sec.body = _table(["schedule", "bodies", "mean(true - weak)", "p (paired t)"], rows)
     return sec
@@ -177,7 +205,7 @@ def survivor_ranking(runs, groups, colors, out) -> Section:
         return sec
     ax.set(xlabel="generation", ylabel="mean survivor rank by true potential")
     _integer_x(ax)
-    ax.legend(fontsize=8)
+    _legend(ax, len(rows))
     sec.image = _save(fig, out, "survivor_ranking.png")
     sec.body = _table(["schedule", "generations", "mean survivor rank", "ideal"], rows)
     return sec
@@ -191,9 +219,13 @@ def learning_curves(runs, groups, colors, out) -> Section:
     )
     plt = _plt()
     n = len(groups)
-    fig, axes = plt.subplots(1, n, figsize=(4.2 * n, 3.6), squeeze=False)
+    cols = min(n, 4)
+    nrows = -(-n // cols)
+    fig, axes = plt.subplots(nrows, cols, figsize=(4.2 * cols, 3.4 * nrows), squeeze=False)
+    for ax in axes.flat[n:]:
+        ax.set_visible(False)
     rows = []
-    for ax, (key, rs) in zip(axes[0], groups.items(), strict=True):
+    for ax, (key, rs) in zip(axes.flat, groups.items(), strict=False):
         curves = []
         for r in rs:
             ids = sorted(r.final, key=lambda b: -r.final[b]["fitness"])
@@ -202,12 +234,13 @@ def learning_curves(runs, groups, colors, out) -> Section:
                 if pts:
                     curves.append(np.array(pts, float))
         for c in curves:
-            ax.plot(c[:, 0], c[:, 1], color="0.6", lw=1)
+            ax.plot(c[:, 0], c[:, 1], color="0.6", lw=1, **_points(len(c)))
         if curves:
             grid = np.unique(np.concatenate([c[:, 0] for c in curves]))
             vals = np.array([np.interp(grid, c[:, 0], c[:, 1], right=np.nan) for c in curves])
             with np.errstate(all="ignore"):
-                ax.plot(grid, np.nanmean(vals, axis=0), color=colors[key], lw=2.5)
+                ax.plot(grid, np.nanmean(vals, axis=0), color=colors[key], lw=2.5,
+                        **_points(len(grid)))  # fmt: skip
         ax.set(title=_label(key), xlabel="PPO iteration", ylabel="evaluation return")
         rows.append([_label(key), len(curves)])
     sec.image = _save(fig, out, "learning_curves.png")
@@ -219,8 +252,9 @@ def mi_generations(runs, groups, colors, out) -> Section:
     sec = Section(
         "MI per generation",
         "Left: average MI of the bodies first evaluated in each generation. Right: "
-        "population-average MI of the survivors, mean over seeds with a ± std band. Only "
-        "alphas the fit identifies (learncurve status ok or declining) enter the means.",
+        "MI of the survivors, mean over seeds with a ± std band over seeds. Each body is "
+        "fitted on its curve up to its budget in that generation, under the report's MI "
+        "rule.",
     )
     plt = _plt()
     fig, (a1, a2) = plt.subplots(1, 2, figsize=(10, 3.8))
@@ -239,10 +273,10 @@ def mi_generations(runs, groups, colors, out) -> Section:
         a2.fill_between(gens, sv_m - sv_s, sv_m + sv_s, color=colors[key], alpha=0.2)
         rows.append([_label(key), len(gens), _fmt(float(np.nanmean(ev_m))),
                      _fmt(float(np.nanmean(sv_m)))])  # fmt: skip
-    a1.set(xlabel="generation", ylabel="mean MI of evaluated bodies")
-    a2.set(xlabel="generation", ylabel="mean MI of survivors")
+    a1.set(xlabel="generation", ylabel="MI of evaluated bodies")
+    a2.set(xlabel="generation", ylabel="MI of survivors")
     _integer_x(a1, a2)
-    a1.legend(fontsize=8)
+    _legend(a2, len(rows))
     sec.image = _save(fig, out, "mi_generations.png")
     sec.body = _table(["schedule", "generations", "mean MI (evaluated)", "mean MI (survivors)"],
                       rows)  # fmt: skip
@@ -252,6 +286,8 @@ def mi_generations(runs, groups, colors, out) -> Section:
 def _steps(xs, ys, grid):
     """Best-so-far step function sampled on ``grid`` (NaN before the first point)."""
     xs, ys = np.asarray(xs, float), np.asarray(ys, float)
+    if not xs.size:  # a run that has not finished a generation yet
+        return np.full(len(grid), np.nan)
     idx = np.searchsorted(xs, grid, side="right") - 1
     return np.where(idx >= 0, ys[np.clip(idx, 0, None)], np.nan)
 
@@ -273,12 +309,13 @@ def best_curves(runs, groups, colors, out) -> Section:
             grid = np.unique(np.concatenate([b[axis] for b in bs]).astype(float))
             vals = np.array([_steps(b[axis], b["best"], grid) for b in bs])
             m, s = np.nanmean(vals, axis=0), np.nanstd(vals, axis=0)
-            ax.plot(grid, m, drawstyle="steps-post", color=colors[key], label=_label(key))
+            ax.plot(grid, m, drawstyle="steps-post", color=colors[key], label=_label(key),
+                    **_points(len(grid)))  # fmt: skip
             ax.fill_between(grid, m - s, m + s, step="post", color=colors[key], alpha=0.2)
-        rows.append([_label(key), len(rs), _pm([b["best"][-1] for b in bs])])
+        rows.append([_label(key), len(rs), _pm([b["best"][-1] for b in bs if b["best"]])])
     a1.set(xlabel="evaluations", ylabel=f"best {label}")
     a2.set(xlabel="cumulative PPO iterations", ylabel=f"best {label}", xscale="log")
-    a1.legend(fontsize=8)
+    _legend(a2, len(rows))
     sec.image = _save(fig, out, "best_vs_compute.png")
     sec.body = _table(["schedule", "seeds", f"final best {label} (mean ± std)"], rows)
     return sec
@@ -314,7 +351,7 @@ def diversity(runs, groups, colors, out) -> Section:
         sec.body = _table(["schedule", "top bodies", "diversity", "iterations/evaluation"], rows)
         return sec
     ax.set(xlabel="average PPO iterations per evaluation", ylabel="diversity (edit distance)")
-    ax.legend(fontsize=8)
+    _legend(ax, len(rows))
     sec.image = _save(fig, out, "diversity.png")
     sec.body = _table(["schedule", "top bodies", "diversity", "iterations/evaluation"], rows)
     return sec
@@ -323,17 +360,89 @@ def diversity(runs, groups, colors, out) -> Section:
 def cost_tables(runs, groups) -> Section:
     rows = []
     for key, rs in groups.items():
-        rows.append([_label(key), len(rs), _pm([an.iterations_per_evaluation(r) for r in rs]),
-                     _pm([an.convergence_iterations(r) for r in rs])])  # fmt: skip
+        rows.append([_label(key), len(rs), _pm([an.mean_budget(r) for r in rs]),
+                     _pm([an.iterations_per_evaluation(r) for r in rs]),
+                     _pm([an.total_iterations(r) for r in rs]),
+                     _pm([an.compute_to_converge(r) for r in rs])])  # fmt: skip
     return Section(
         "Compute per schedule",
-        "Average PPO iterations per evaluation, and convergence iterations: cumulative PPO "
-        "iterations when the best-so-far first came within 5 % of its peak (mean ± std over "
-        "seeds).",
-        body=_table(
-            ["schedule", "seeds", "iterations / evaluation", "convergence iterations"], rows
-        ),
+        "Budget per body: the mean over bodies of the budget C each was trained to. PPO "
+        "iterations per body: updates spent per evaluated body (a body trained to C runs "
+        "iterations 0..C, C + 1 updates). Compute to converge: cumulative PPO iterations when "
+        "the run's best-so-far first came within 5 % of its final peak (a run-level measure, "
+        "not the paper's convergence iterations, which are in the convergence table). "
+        "Mean ± std over seeds.",
+        body=_table(COST_HEADER, rows),
     )
+
+
+COST_HEADER = ["schedule", "seeds", "budget per body", "PPO iterations per body",
+               "PPO iterations in all", "compute to converge"]  # fmt: skip
+
+
+def convergence(runs, tasks: Sequence[str]) -> Section:
+    """The paper's Table 1 over every task of the report."""
+    per_task = {t: an.convergence_table([r for r in runs if r.config.task == t]) for t in tasks}
+    labels: list[str] = []
+    for table in per_task.values():
+        labels += [k[1] for k in table if k[1] not in labels]
+    rows, own = [], False
+    for t, table in per_task.items():
+        cells = {k[1]: v for k, v in table.items()}
+        row = [t]
+        for label in labels:
+            v = cells.get(label)
+            if v is None or not v["n"]:
+                row.append("")
+                continue
+            own = own or v["curves"] == "run"
+            mark = "*" if v["curves"] == "run" else ""
+            row.append(f"{_fmt(v['mean'], 4)} ± {_fmt(v['std'], 3)} (n={v['n']}){mark}")
+        rows.append(row)
+    note = (" *: no body of that group was re-evaluated, so the run's own curves were used."
+            if own else "")  # fmt: skip
+    return Section(
+        "Convergence iterations (the paper's Table 1)",
+        "Per task and control level: for each high performer (top 5 % by true potential of "
+        "the level's runs), the first iteration of its strong-control learning curve whose "
+        "return is within 5 % of that curve's peak (`learncurve.convergence_iteration`); "
+        "mean ± std over the high performers." + note,
+        body=_table(["task", *labels], rows),
+    )
+
+
+def threshold_sweep(runs, groups, colors, out) -> Section:
+    sec = Section(
+        "Threshold sweep",
+        "AdaControl at each r_thr (and MI rule): diversity of its top 5 % bodies against the "
+        "PPO iterations the run spent in all (mean over seeds); each point is labelled with "
+        "its r_thr.",
+    )
+    sweep = an.threshold_sweep(runs)
+    if not sweep:
+        sec.missing = "no AdaControl run for this task."
+        return sec
+    plt = _plt()
+    fig, ax = plt.subplots(figsize=(6, 4))
+    for rule, marker in (("paper", "o"), ("robust", "s")):
+        pts = [d for d in sweep if d["mi_rule"] == rule]
+        if not pts:
+            continue
+        x = [d["iterations"] for d in pts]
+        y = [d["diversity"] for d in pts]
+        ax.plot(x, y, marker=marker, ls=":", label=f"MI rule {rule}")
+        for d in pts:
+            ax.annotate(f"{d['r_thr']:g}", (d["iterations"], d["diversity"]), fontsize=7,
+                        xytext=(3, 3), textcoords="offset points")  # fmt: skip
+    ax.set(xlabel="PPO iterations in all (mean over seeds)", ylabel="diversity (edit distance)")
+    ax.legend(fontsize=8)
+    sec.image = _save(fig, out, "threshold_sweep.png")
+    sec.body = _table(
+        ["MI rule", "r_thr", "PPO iterations in all", "top bodies", "diversity"],
+        [[d["mi_rule"], f"{d['r_thr']:g}", _fmt(d["iterations"], 5), d["bodies"],
+          _fmt(d["diversity"])] for d in sweep],
+    )  # fmt: skip
+    return sec
 
 
 def cow(runs, groups, colors, out) -> Section:
@@ -367,7 +476,7 @@ def cow(runs, groups, colors, out) -> Section:
     axes[0].set(xlabel="cost of work", ylabel="MI (alpha)", xscale="log")
     axes[1].set(xlabel="empty voxels", ylabel="MI (alpha)")
     axes[2].set(xlabel="soft voxels", ylabel="MI (alpha)")
-    axes[0].legend(fontsize=8)
+    _legend(axes[2], len(rows))
     sec.image = _save(fig, out, "mi_vs_cow.png")
     sec.body = _table(["schedule", "bodies", "rho(MI, COW)", "rho(MI, empty)", "rho(MI, soft)"],
                       rows)  # fmt: skip
@@ -390,29 +499,56 @@ def expand_studies(folders: Sequence) -> list[Path]:
     return out
 
 
-def build(folders: Sequence, out: str | Path) -> Path:
+def _slug(task: str) -> str:
+    return "".join(c if c.isalnum() else "-" for c in task).strip("-").lower()
+
+
+def task_sections(runs, out: Place) -> list[Section]:
+    """Every section for the runs of one task."""
+    groups = an.group_runs(runs)
+    colors = _colors(groups)
+    return [
+        best_curves(runs, groups, colors, out),
+        learning_curves(runs, groups, colors, out),
+        mi_generations(runs, groups, colors, out),
+        mi_vs_potential(runs, groups, colors, out),
+        weak_vs_true(runs, groups, colors, out),
+        survivor_ranking(runs, groups, colors, out),
+        diversity(runs, groups, colors, out),
+        threshold_sweep(runs, groups, colors, out),
+        cost_tables(runs, groups),
+        cow(runs, groups, colors, out),
+    ]
+
+
+def _section_lines(s: Section, level: str) -> list[str]:
+    lines = ["", f"{level} {s.title}", "", s.caption, ""]
+    if s.missing:
+        lines += [f"*Not available: {s.missing}*", ""]
+    if s.image:
+        lines += [f"![{s.title}]({s.image})", ""]
+    if s.body:
+        lines += [s.body, ""]
+    return lines
+
+
+def build(folders: Sequence, out: str | Path, mi_rule: str = an.DEFAULT_MI_RULE) -> Path:
     """Write the figures and ``report.md`` for ``folders`` into ``out``; returns the md path."""
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
-    runs = [an.load(f) for f in expand_studies(folders)]
-    groups = an.group_runs(runs)
-    colors = _colors(groups)
+    runs = [an.load(f, mi_rule) for f in expand_studies(folders)]
+    tasks = list(dict.fromkeys(r.config.task for r in runs))
     import warnings
 
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", UserWarning)  # log axes with few points
         warnings.simplefilter("ignore", RuntimeWarning)  # means of empty groups: shown as n/a
-        sections = [
-            best_curves(runs, groups, colors, out),
-            learning_curves(runs, groups, colors, out),
-            mi_generations(runs, groups, colors, out),
-            mi_vs_potential(runs, groups, colors, out),
-            weak_vs_true(runs, groups, colors, out),
-            survivor_ranking(runs, groups, colors, out),
-            diversity(runs, groups, colors, out),
-            cost_tables(runs, groups),
-            cow(runs, groups, colors, out),
-        ]
+        table = convergence(runs, tasks)
+        parts = {
+            t: task_sections([r for r in runs if r.config.task == t],
+                             Place(out, f"{_slug(t)}-" if len(tasks) > 1 else ""))
+            for t in tasks
+        }  # fmt: skip
     lines = ["# Co-design report", "", "Runs:", ""]
     for r in runs:
         c = r.config
@@ -420,14 +556,19 @@ def build(folders: Sequence, out: str | Path) -> Path:
             f"- `{r.folder}`: {c.schedule} on {c.task}, seed {c.seed}, {len(r.bodies)} bodies, "
             f"{len(r.generations)} generations, {len(r.reeval)} re-evaluated"
         )
-    for s in sections:
-        lines += ["", f"## {s.title}", "", s.caption, ""]
-        if s.missing:
-            lines += [f"*Not available: {s.missing}*", ""]
-        if s.image:
-            lines += [f"![{s.title}]({s.image})", ""]
-        if s.body:
-            lines += [s.body, ""]
+    lines += [
+        "",
+        f"MI (alpha) statistics use the `{mi_rule}` MI rule of `adacontrol.mi` (fits and means"
+        " as AdaControl's ratio takes them under that rule). AdaControl runs decide with their "
+        "own rule: `adacontrol` is the paper's, `adacontrol mi=robust` the robust one. "
+        "Iterations: a body trained to budget C runs PPO iterations 0..C (C + 1 updates); "
+        "compute counts updates, budgets count C.",
+    ]
+    lines += _section_lines(table, "##")
+    for t, sections in parts.items():
+        lines += ["", f"## {t}"]
+        for s in sections:
+            lines += _section_lines(s, "###")
     md = out / "report.md"
     md.write_text("\n".join(lines))
     return md
