@@ -63,7 +63,7 @@ def show(store: RunStore, console) -> None:
         ("state", state),
         ("generations committed", str(s["generations"])),
         ("bodies evaluated", f"{s['evaluated']} of {cfg.budget} (population {cfg.population})"),
-        ("cumulative PPO iterations", str(s["cumulative_iterations"])),
+        ("PPO iterations spent", f"{s['cumulative_iterations']} (C + 1 per body at budget C)"),
         ("bodies with a controller", str(s["trained_bodies"])),
         ("re-evaluated bodies", str(s["reevaluated"])),
     ]
@@ -73,8 +73,8 @@ def show(store: RunStore, console) -> None:
             (
                 "best fitness",
                 f"{b['fitness']:.4f} (body {b['body_id']}, generation "
-                f"{b['generation']}, budget {b['budget']}, alpha {b['alpha']:.3g}, "
-                f"A {b['potential']:.3g})",
+                f"{b['generation']}, budget {b['budget']}, alpha {b['alpha']:.3g} "
+                f"({b['status']} fit, {cfg.mi_rule} MI rule), A {b['potential']:.3g})",
             )
         )
     if s["last_steps"]:
