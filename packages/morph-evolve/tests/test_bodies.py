@@ -1,4 +1,4 @@
-"""Sampling, mutation, validity and hashing (spec 8.1-8.2), with hypothesis properties."""
+"""Sampling, mutation, validity and hashing (physics §8.1-8.2), with hypothesis properties."""
 
 import numpy as np
 import pytest

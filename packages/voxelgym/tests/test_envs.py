@@ -94,7 +94,7 @@ def test_unstable_step_gives_minus_three_and_terminates():
         _, r, terminated, _truncated, info = env.step(1 + 0.5 * np.sin(0.2 * t + np.arange(n)))
         if terminated:
             break
-    assert t + 1 == 303  # EvoGym ends this episode at step 303 (spec 12)
+    assert t + 1 == 303  # EvoGym ends this episode at step 303 (physics §12)
     assert info["unstable"]
     assert r == pytest.approx(-3.0)  # the snapshot did not move: only the penalty
 

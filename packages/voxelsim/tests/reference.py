@@ -1,7 +1,7 @@
-"""A naive reference stepper written from the spec (sections 3-5), in plain Python and numpy.
+"""A naive reference stepper written from docs/physics.md (§3-5), in plain Python and numpy.
 
 Obviously correct and slow: every point, spring and surface-cell pair is visited in the order
-the spec gives, with no pruning, no fixed-point shortcuts and no broad phase. The fast numba
+physics.md gives, with no pruning, no fixed-point shortcuts and no broad phase. The fast numba
 kernels are tested equal to it. Only the model builder is shared with the package.
 """
 
@@ -45,7 +45,7 @@ class ReferenceWorld:
             for o in range(len(model.objects))
         ]
 
-    # -- actuation (spec 4)
+    # -- actuation (physics §4)
     def set_action(self, action):
         m = self.m
         action = np.clip(np.asarray(action, dtype=np.float64), K.ACTION_MIN, K.ACTION_MAX)
@@ -59,7 +59,7 @@ class ReferenceWorld:
         touched = count > 0
         self.goal[touched] = m.rest0[touched] * (total[touched] / count[touched])
 
-    # -- forces (spec 3.2)
+    # -- forces (physics §3.2)
     def force(self, x, v, C):
         m = self.m
         a, b = m.spring_ab[:, 0], m.spring_ab[:, 1]
@@ -80,7 +80,7 @@ class ReferenceWorld:
                 F[p, 0] += -K.PLANE_FRICTION * N * math.tanh(K.PLANE_TANH * N * v[p, 0])
         return F
 
-    # -- contact (spec 5)
+    # -- contact (physics §5)
     def inside(self, p, ref):
         TLp, TRp, BLp, BRp = (self.x[i] - p for i in self.m.cell_corners[ref])
         a, b, c = cross(TLp, TRp), cross(TRp, BRp), cross(BRp, TLp)
@@ -148,7 +148,7 @@ class ReferenceWorld:
             C[qb] -= Ff / 2
 
     def contacts(self):
-        """Collision forces and per-robot overlap counts from the current state (spec 5)."""
+        """Collision forces and per-robot overlap counts from the current state (physics §5)."""
         m = self.m
         C = np.zeros_like(self.x)
         cells = np.arange(len(m.cell_material))
@@ -181,7 +181,7 @@ class ReferenceWorld:
                 unstable = True
         return C, unstable
 
-    # -- one substep (spec 3.2) and one step (spec 3.1)
+    # -- one substep (physics §3.2) and one step (physics §3.1)
     def substep(self):
         m = self.m
         C, unstable = self.contacts()
@@ -210,7 +210,7 @@ class ReferenceWorld:
 
     @staticmethod
     def correction(x, a, b, L0, hi, lo):
-        """The projection vector c of spec 3.4 for one edge, or None inside the bounds."""
+        """The projection vector c of physics §3.4 for one edge, or None inside the bounds."""
         dx = x[a] - x[b]
         d = math.sqrt(dx[0] * dx[0] + dx[1] * dx[1])
         if d / L0 > hi:

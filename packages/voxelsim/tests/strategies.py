@@ -8,7 +8,7 @@ from hypothesis import strategies as st
 import voxelsim as vs
 from voxelsim import constants as K
 
-WEIGHTS = np.array([3, 1, 1, 1, 1]) / 7  # EvoGym's sampling weights (spec 8.1)
+WEIGHTS = np.array([3, 1, 1, 1, 1]) / 7  # EvoGym's sampling weights (physics §8.1)
 
 
 def random_body(seed: int, shape=(5, 5)) -> np.ndarray:

@@ -56,7 +56,7 @@ def test_orientation_at_reset_is_the_small_evogym_quirk():
     )
     sim = vs.Simulator([vs.worlds.bridge_walker(body)])
     theta = sim.orientation(0, "robot")
-    assert 0.0 <= theta < 1e-2  # EvoGym reports ~5.35e-4 for body B (spec 12)
+    assert 0.0 <= theta < 1e-2  # EvoGym reports ~5.35e-4 for body B (physics §12)
 
 
 def test_orientation_of_a_rotated_body():

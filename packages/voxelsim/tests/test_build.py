@@ -1,4 +1,4 @@
-"""The model builder (spec section 2): counts, sharing, stiffness, surfaces, validation."""
+"""The model builder (physics §2): counts, sharing, stiffness, surfaces, validation."""
 
 import numpy as np
 import pytest

@@ -277,7 +277,7 @@ def test_certificate_margin_never_changes_a_result(seed, margin):
 )
 def test_sure_inside_lengths_pass_the_projection_test(L0, bounds, t):
     """The projection skips its square root and division for squared lengths in
-    ``_sure_inside``'s range: those must pass the spec's test ``lo <= d / L0 <= hi``."""
+    ``_sure_inside``'s range: those must pass physics §3.4's test ``lo <= d / L0 <= hi``."""
     lo, hi = bounds
     q_lo, q_hi = _sure_inside(np.array([L0]), lo, hi)[0]
     assert q_lo < q_hi

@@ -1,11 +1,11 @@
-"""Agreement with Evolution Gym 2.0.0 itself (spec section 12 and our own oracle runs).
+"""Agreement with Evolution Gym 2.0.0 itself (physics §12 and our own oracle runs).
 
 ``data/evogym_cases.json`` holds trajectories measured on EvoGym 2.0.0 through its public API
 (see the file's "source" and ``oracle/make_evogym_cases.py``): 7 bodies x 4 task worlds x
 neutral and sine actions, robot COM after 1, 10, 100 (and 500) steps and where the episode
 ended. The issue's bar is 1e-6 after 10 steps and 1e-3 after 100; the engine follows EvoGym's
 operation order and measures ~1e-15, so 1e-9 is asserted to catch rule errors that a 1e-6
-check would hide. After 500 steps EvoGym's own trajectories are chaotic (spec 11) and only the
+check would hide. After 500 steps EvoGym's own trajectories are chaotic (physics §11) and only the
 instability step is compared.
 """
 
@@ -21,7 +21,7 @@ DATA = json.loads((Path(__file__).parent / "data" / "evogym_cases.json").read_te
 BODIES = {k: np.array(v) for k, v in DATA["bodies"].items()}
 CASES = DATA["cases"]
 
-# spec section 12 table: robot COM after 100 steps (6 decimals) for bodies A and B
+# physics §12 table: robot COM after 100 steps (6 decimals) for bodies A and B
 SPEC_TABLE = {
     ("A", "Walker-v0", "neutral"): (0.359718, 0.348005),
     ("A", "Walker-v0", "sine"): (0.114963, 0.351119),
@@ -93,4 +93,4 @@ def test_instability_ends_the_episode_at_the_same_step():
     _, ended = run_all(cases, 310)
     for c, e in zip(cases, ended, strict=True):
         expected = c["end"]["t"] if c["end"]["terminated"] else 0
-        assert e == expected, (c["task"], e, expected)  # Walker/Pusher: 303 (spec 12)
+        assert e == expected, (c["task"], e, expected)  # Walker/Pusher: 303 (physics §12)

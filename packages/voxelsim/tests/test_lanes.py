@@ -79,7 +79,7 @@ def test_lane_groups_equal_worlds_stepped_alone(kind, seed, copies):
 
 
 def test_lanes_on_the_y0_plane_equal_worlds_stepped_alone() -> None:
-    """A robot with no terrain rests on the y < 0 plane (spec 3.3), whose terms the lanes
+    """A robot with no terrain rests on the y < 0 plane (physics §3.3), whose terms the lanes
     keep in their own columns."""
     world = [vs.WorldObject("robot", random_body(7), 0, 0)]
     sim = vs.Simulator([world] * NL)
@@ -103,7 +103,7 @@ def test_task_world_lanes_with_masks_equal_worlds_stepped_alone(task, seed):
 
 @pytest.mark.parametrize("lane", [0, 2])
 def test_an_unstable_lane_stops_alone_and_the_others_go_on(lane) -> None:
-    """Crushing one world's robot makes its step unstable (spec 5.6): that lane's step ends
+    """Crushing one world's robot makes its step unstable (physics §5.6): that lane's step ends
     at the substep of the verdict, as alone, and the other lanes' steps are unaffected."""
     body = random_body(5)
     world = vs.worlds.TASK_WORLDS["Walker-v0"](body)

@@ -147,7 +147,7 @@ def test_body_at_rest_with_neutral_actions_stays_put(seed):
     start = sim.com(0, "robot")
     for _ in range(100):
         sim.step(np.ones((1, sim.max_actuators)))
-    # contact jitter makes EvoGym itself drift ~0.01 in 100 steps (spec 10); nothing more
+    # contact jitter makes EvoGym itself drift ~0.01 in 100 steps (physics §10); nothing more
     drift = sim.com(0, "robot") - start
     assert abs(drift[0]) < 0.015
     assert abs(drift[1]) < 0.005

@@ -1,4 +1,5 @@
-"""Voxel bodies: validity, hashing, sampling and mutation exactly as EvoGym's GA (spec 8.1-8.2)."""
+"""Voxel bodies: validity, hashing, sampling and mutation exactly as EvoGym's GA
+(physics §8.1-8.2)."""
 
 from __future__ import annotations
 
@@ -34,7 +35,7 @@ def as_body(body: ArrayLike, name: str = "body") -> np.ndarray:
 def is_connected(body: ArrayLike) -> bool:
     """Flood fill (4-neighbours) from the first non-empty cell reaches every non-empty cell.
 
-    An all-empty grid is not connected (spec 8.1).
+    An all-empty grid is not connected (physics §8.1).
     """
     grid = as_body(body)
     cells = np.argwhere(grid != EMPTY)
@@ -82,7 +83,7 @@ def sample_body(
     shape: tuple[int, int] = (5, 5), rng: np.random.Generator | None = None
 ) -> np.ndarray:
     """A random valid body: every cell drawn independently, whole grid redrawn until it is
-    connected and has an actuator (spec 8.1)."""
+    connected and has an actuator (physics §8.1)."""
     rng = rng if rng is not None else np.random.default_rng()
     if len(shape) != 2 or min(shape) < 1:
         raise ValueError(f"shape must be two positive integers, got {shape!r}")
@@ -98,7 +99,7 @@ def mutate(
     rate: float = 0.1,
     attempts: int = 50,
 ) -> np.ndarray | None:
-    """EvoGym's mutation (spec 8.2), or None when no valid child was found.
+    """EvoGym's mutation (physics §8.2), or None when no valid child was found.
 
     Each attempt redraws every cell with probability ``rate`` (it may draw its old value);
     mutations accumulate over attempts on the same copy, and the first valid result is

@@ -1,4 +1,4 @@
-"""EvoGym's generational GA as an ask/tell object (spec 8.3), with lineage and no repeats."""
+"""EvoGym's generational GA as an ask/tell object (physics §8.3), with lineage and no repeats."""
 
 from __future__ import annotations
 
@@ -84,7 +84,7 @@ class Population:
         self._initial()
 
     def _initial(self) -> None:
-        """The first generation: random valid bodies (spec 8.1). Searches that propose their
+        """The first generation: random valid bodies (physics §8.1). Searches that propose their
         first generation otherwise (MorphVAE) override this."""
         while len(self.members) < self.config.population_size:
             body = sample_body(self.config.shape, self.rng)
@@ -109,7 +109,7 @@ class Population:
 
     @property
     def n_survivors(self) -> int:
-        """How many members survive this generation's selection (spec 8.3)."""
+        """How many members survive this generation's selection (physics §8.3)."""
         c = self.config
         return survivor_count(
             self.evaluations,
@@ -166,7 +166,7 @@ class Population:
 
     def commit(self, survivors: ArrayLike, fitness: ArrayLike) -> None:
         """Keep ``survivors`` (indices into ``members``) with ``fitness`` of every member as
-        their recorded fitness, and fill the population with new children (spec 8.3 step 5)."""
+        their recorded fitness, and fill the population with new children (physics §8.3 step 5)."""
         if not self._asked:
             raise RuntimeError("commit() before ask()")
         f = self._check(fitness, len(self.members), "fitness")
@@ -196,7 +196,7 @@ class Population:
         self._mutated_children(keep)
 
     def _mutated_children(self, keep: list[Member]) -> None:
-        """EvoGym's offspring: a uniformly drawn survivor, mutated, kept if new (spec 8.3)."""
+        """EvoGym's offspring: a uniformly drawn survivor, mutated, kept if new (physics §8.3)."""
         c = self.config
         tries = 0
         while len(self.members) < c.population_size and self.evaluations < c.max_evaluations:

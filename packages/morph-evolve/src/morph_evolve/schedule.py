@@ -1,4 +1,4 @@
-"""EvoGym's survival schedule (spec 8.3): survivors shrink linearly with evaluations."""
+"""EvoGym's survival schedule (physics §8.3): survivors shrink linearly with evaluations."""
 
 from __future__ import annotations
 
@@ -23,7 +23,7 @@ def survivor_count(
     start: float = 0.6,
     min_survivors: int = 2,
 ) -> int:
-    """``max(min_survivors, ceil(P * f))``, capped at P (spec 8.3; the paper's 60 % -> 8 %)."""
+    """``max(min_survivors, ceil(P * f))``, capped at P (physics §8.3; the paper's 60 % -> 8 %)."""
     if population_size < 1:
         raise ValueError(f"population_size must be >= 1, got {population_size}")
     if min_survivors < 1:

@@ -1,4 +1,4 @@
-"""PPO hyper-parameters: the v1 settings of the original EvoGym GA experiments (spec 9)."""
+"""PPO hyper-parameters: the v1 settings of the original EvoGym GA experiments (physics §9)."""
 
 from __future__ import annotations
 

@@ -1,4 +1,4 @@
-"""Generalised advantage estimation with time limits treated as terminal (spec 9.2)."""
+"""Generalised advantage estimation with time limits treated as terminal (physics §9.2)."""
 
 from __future__ import annotations
 

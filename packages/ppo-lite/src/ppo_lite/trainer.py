@@ -1,4 +1,4 @@
-"""PPO for a population of controllers trained in lockstep as one batched program (spec 9).
+"""PPO for a population of controllers trained in lockstep as one batched program (physics §9).
 
 K controllers (different bodies: different observation and action sizes, zero-padded and
 masked) each own E envs of one vector env (env ``k * E + e``). Every step runs one batched
@@ -27,7 +27,7 @@ CHECKPOINT_FORMAT = "ppo-lite/1"
 
 
 def ppo_losses(logp, old_logp, adv, value, old_value, ret, entropy, clip: float):
-    """Per-controller PPO losses of a minibatch, each averaged over its samples (spec 9.2).
+    """Per-controller PPO losses of a minibatch, each averaged over its samples (physics §9.2).
 
     All inputs are ``(K, n)``. Returns ``(action_loss, value_loss, entropy)``, each ``(K,)``:
     the clipped surrogate ``-mean(min(r A, clip(r, 1 +- clip) A))``, the clipped value loss
@@ -114,7 +114,7 @@ class PopulationTrainer:
     # ------------------------------------------------------------------ parameters
     def _init_params(self) -> dict[str, torch.Tensor]:
         """Orthogonal init per controller on its unpadded shapes (gain sqrt 2 for hidden layers
-        and the critic head, 1 for the actor mean), zero biases, log-std 0 (spec 9.4)."""
+        and the critic head, 1 for the actor mean), zero biases, log-std 0 (physics §9.4)."""
         K, D, A, H = self.K, self.D, self.A, self.config.hidden
         shapes = {
             "a1": (D, H),

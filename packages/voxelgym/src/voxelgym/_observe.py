@@ -1,4 +1,4 @@
-"""One numba pass computing observations and centres of mass of many worlds (spec 6, 7).
+"""One numba pass computing observations and centres of mass of many worlds (physics §6, 7).
 
 Both the single env and the vector env use it, so their numbers are identical; in the vector
 env it replaces a dozen small numpy calls per env and step.
@@ -24,7 +24,8 @@ def _mean(a, lo, hi, k):
 
 @numba.njit(cache=True, nogil=True, error_model="numpy")
 def _orientation(pos, init, lo, hi):
-    """EvoGym's orientation of the points ``lo:hi`` against their initial positions (spec 6)."""
+    """EvoGym's orientation of the points ``lo:hi`` against their initial positions
+    (physics §6)."""
     cx, cy = _mean(pos, lo, hi, 0), _mean(pos, lo, hi, 1)
     qx0, qy0 = _mean(init, lo, hi, 0), _mean(init, lo, hi, 1)
     num = 0.0

@@ -1,4 +1,4 @@
-"""The four EvoGym tasks: observations and rewards from simulator snapshots (spec section 7).
+"""The four EvoGym tasks: observations and rewards from simulator snapshots (physics §7).
 
 Everything here works on one world of a :class:`voxelsim.Simulator` at a time, reading the
 snapshot views, so that the single env and the vector env compute the same numbers.
@@ -51,7 +51,7 @@ def task(name: str) -> Task:
 
 
 class Tracker:
-    """Observation and reward of one world of a simulator (spec 6 and 7)."""
+    """Observation and reward of one world of a simulator (physics §6 and 7)."""
 
     def __init__(self, sim: vs.Simulator, world: int, spec: Task) -> None:
         self.sim, self.world, self.task = sim, world, spec
@@ -87,7 +87,7 @@ class Tracker:
     def reward(
         self, before: tuple[float, float, float], after: tuple[float, float, float]
     ) -> float:
-        """Per-step reward from the COMs before and after the step (spec 7.1-7.4)."""
+        """Per-step reward from the COMs before and after the step (physics §7.1-7.4)."""
         rx0, bx0, by0 = before
         rx1, bx1, by1 = after
         name = self.task.name

@@ -1,7 +1,7 @@
-"""Building the mass-spring model of a world from voxel grids (spec section 2).
+"""Building the mass-spring model of a world from voxel grids (physics §2).
 
 Points, springs, cells and surfaces are created exactly in EvoGym's load order and index
-layout, with initial positions rounded as the spec prescribes (section 11), so that the
+layout, with initial positions rounded as docs/physics.md §2.3 and §11 prescribe, so that the
 engine's arithmetic can follow EvoGym's operation by operation.
 """
 
@@ -233,7 +233,7 @@ class WorldModel:
 
 
 def load_order(objects: Sequence[WorldObject]) -> list[WorldObject]:
-    """Robots first, then non-robots, each group sorted by name (spec 2.2)."""
+    """Robots first, then non-robots, each group sorted by name (physics §2.2)."""
     return sorted(objects, key=lambda o: (not o.is_robot, o.name))
 
 
@@ -251,7 +251,7 @@ def _check_overlaps(objects: Sequence[WorldObject]) -> None:
 
 
 def build_world(objects: Sequence[WorldObject]) -> WorldModel:
-    """Build the model of a world from its objects (spec 2.2-2.5, 4).
+    """Build the model of a world from its objects (physics §2.2-2.5, 4).
 
     Raises:
         ValueError: duplicate names, overlapping objects, or no objects.

@@ -1,7 +1,7 @@
 """numba options for every kernel, in one place, and the cycle counter of profiling builds.
 
 ``fastmath`` stays off: contraction into FMA and reassociation would change the operation order
-the engine reproduces from EvoGym (spec section 11). ``error_model="numpy"`` gives IEEE results
+the engine reproduces from EvoGym (physics §11). ``error_model="numpy"`` gives IEEE results
 (inf/NaN) for divisions by zero as the C++ original does, instead of raising.
 
 ``VOXELSIM_PROFILE=1`` in the environment at import makes a profiling build: the kernels add the

@@ -1,6 +1,7 @@
-"""The numba kernels: one env step of many worlds (spec sections 3-5).
+"""The numba kernels: one env step of many worlds (physics §3-5).
 
-Each world's arithmetic is exactly the spec's operation order (no fastmath), so its numbers are
+Each world's arithmetic is exactly the operation order of docs/physics.md §3.2 and §11 (no
+fastmath), so its numbers are
 the same whether it is stepped alone, in a batch, or in a lane group: ``step_batch`` runs step
 groups in a ``prange`` loop, a lone world through ``_step_world`` and three or four worlds of
 one topology through ``_step_lanes``, whose RK4 runs in packed instructions across the worlds
@@ -109,7 +110,7 @@ def _quirk_c(px, py, tlx, tly, brx, bry):
 
 @jit
 def _inside(px, py, tlx, tly, trx, try_, blx, bly, brx, bry, x0, x1, y0, y1):
-    """Point-in-cell test of spec 5.3 (two triangles, boundaries inside).
+    """Point-in-cell test of physics §5.3 (two triangles, boundaries inside).
 
     ``c = cross(BR, TL) == 0`` passes the first triangle test whatever ``a`` and ``b`` are (an
     EvoGym quirk kept on purpose), so it is decided first; otherwise the point lies in one of
@@ -200,7 +201,7 @@ def _collinear(pos, p, tl, br):
 
 @jit
 def _intersects(pos, p1, p2, q1, q2):
-    """Segment test of spec 5.4 step 2 (|det| < 1e-4 counts as parallel)."""
+    """Segment test of physics §5.4 step 2 (|det| < 1e-4 counts as parallel)."""
     p1, p2, q1, q2 = np.uint64(p1), np.uint64(p2), np.uint64(q1), np.uint64(q2)
     d1x, d1y = pos[p2, 0] - pos[p1, 0], pos[p2, 1] - pos[p1, 1]
     d2x, d2y = pos[q2, 0] - pos[q1, 0], pos[q2, 1] - pos[q1, 1]
@@ -213,7 +214,7 @@ def _intersects(pos, p1, p2, q1, q2):
     return 0.0 <= t <= 1.0 and 0.0 <= s <= 1.0
 
 
-# ---------------------------------------------------------------- contact (spec 5)
+# ---------------------------------------------------------------- contact (physics §5)
 
 
 @jit
@@ -227,7 +228,7 @@ def _touch(coll_on, coll_list, coll_n, w, base, q):
 
 @jit
 def _narrow(cx, w, buf, n, until0, dmin):
-    """resolve(A, B) then resolve(B, A) (spec 5.1, 5.2, 5.4) for the ``n`` pairs in ``buf``.
+    """resolve(A, B) then resolve(B, A) (physics §5.1, 5.2, 5.4) for the ``n`` pairs in ``buf``.
 
     The broad phase only collects the overlapping pairs, in canonical order; this one loop
     applies the contact response to all of them (the body of resolve is written inline: a
@@ -259,7 +260,7 @@ def _narrow(cx, w, buf, n, until0, dmin):
         a, b = np.uint64(buf[j // 2, 0]), np.uint64(buf[j // 2, 1])
         if j % 2 == 0:
             # A self-contact pair (b, a) repeats the tests of (a, b) with the same positions
-            # (spec 5.2's doubled self-contacts): if (a, b) made no contact in this substep,
+            # (physics §5.2's doubled self-contacts): if (a, b) made no contact in this substep,
             # (b, a) makes none either, and skipping it changes no number.
             contact = False
             skip = li >= 0 and 0 <= mirror[li] < li and free[mirror[li]] == stamp
@@ -389,7 +390,7 @@ def _lut_range(ox, o, x0, x1, y0, y1):
 # full they return the index of the candidate they stopped at (candidates are counted in loop
 # order; a resumed call skips that many), the caller runs the narrow phase on the buffer and
 # calls again; -1 means done. Pairs of two cells none of whose points can move are dropped:
-# their forces act on points that never move (spec 5.4 step 5), so they cannot change anything.
+# their forces act on points that never move (physics §5.4 step 5), so they cannot change anything.
 
 
 @jit
@@ -631,7 +632,7 @@ def _forget_certificates(topo, st, w):
 
 @jit
 def _new_epoch(topo, st, w):
-    """Start a certificate epoch of world ``w`` at the current positions (spec-neutral).
+    """Start a certificate epoch of world ``w`` at the current positions (changes no result).
 
     The world's motion bound (``cert_bound``) grows by the ending epoch's motion
     (``cert_moved``, the largest coordinate change of a point) plus ``CERT_SLACK`` for the
@@ -725,7 +726,7 @@ def _listed_pairs(boxes, buf, n, pairs, pair_count, cert, bound, lo, hi, pc):
     return n, count, -1
 
 
-# ---------------------------------------------------------------- dynamics (spec 3)
+# ---------------------------------------------------------------- dynamics (physics §3)
 
 
 # Columns of State.stage, the RK4 scratch of a point (one row per point keeps a point's stage
@@ -736,7 +737,7 @@ _XS, _VS, _F, _IX, _IV = 0, 2, 4, 6, 8
 
 @jit
 def _spring_forces(sp, S):
-    """Add the spring forces of spec 3.2 at the stage positions to the force columns of ``S``.
+    """Add the spring forces of physics §3.2 at the stage positions to the force columns of ``S``.
 
     ``sp = (a, b, k, rest)`` for the springs touching a dynamic point, in index order (a
     spring's contribution goes to a, then to b); the forces are zero on entry.
@@ -755,7 +756,7 @@ def _spring_forces(sp, S):
 
 @jit
 def _relax_spring_forces(sp, relax, pos, S):
-    """The rest-length relaxation (spec 3.2 step 2) fused with RK4's first spring pass.
+    """The rest-length relaxation (physics §3.2 step 2) fused with RK4's first spring pass.
 
     Stage 1 evaluates the springs at the current positions, which is where the relaxation
     has just measured them, so one square root serves both; per spring the operations and
@@ -779,7 +780,7 @@ def _relax_spring_forces(sp, relax, pos, S):
 @jit
 def _force(S, coll, p):
     """F(x, v) of point ``p`` at its stage state (springs, drag, gravity, collisions, the
-    y < 0 plane; spec 3.2-3.3), and its spring force cleared for the next stage."""
+    y < 0 plane; physics §3.2-3.3), and its spring force cleared for the next stage."""
     fx = S[p, _F] + (-K.DRAG) * S[p, _VS]
     fy = S[p, _F + 1] + (-K.DRAG) * S[p, _VS + 1]
     fy = fy - K.GRAVITY * K.MASS
@@ -840,14 +841,14 @@ def _stage_points(dyn, coll, pos, vel, S, stage):
 
 @jit
 def _rk4(sp, relax, pts, fixed, live, S):
-    """Classic RK4 over (x, v) with rest lengths and collision forces held (spec 3.2 step 3).
+    """Classic RK4 over (x, v) with rest lengths and collision forces held (physics §3.2 step 3).
 
     Each stage is one pass over the springs and one over the points: a point's force F(x, v)
     (springs, drag, gravity, collisions, the y < 0 plane) needs only its own stage state once
     the spring pass is done, so it is completed, used for the RK4 increments and cleared for
     the next stage in the same loop (``_stage_points``). The force columns of ``S`` are zero
     between calls. Fixed points are integrated inside the stages like any other; only the
-    final increment of their x and v is dropped (spec 3.2), which is what lets a fixed anchor
+    final increment of their x and v is dropped (physics §3.2), which is what lets a fixed anchor
     move within a substep and pull on the free points it shares springs with.
     """
     dyn, coll = pts
@@ -872,7 +873,7 @@ def _rk4(sp, relax, pts, fixed, live, S):
 
 @jit
 def _limit(pos, a, b, L0, hi, lo, q):
-    """Correction of a length projection (spec 3.4) of points ``a``, ``b`` (unsigned indices),
+    """Correction of a length projection (physics §3.4) of points ``a``, ``b`` (unsigned indices),
     or (0, 0, False).
 
     ``q = (q_lo, q_hi)``: a squared length in this range passes the test for sure
@@ -928,7 +929,7 @@ def _project(sp0, dyn, fixed, pos, delta, rigid):
 
 @jit
 def _set_action(topo, st, w, action):
-    """Goal lengths from actions: L0 x mean of the actuators touching a spring (spec 4)."""
+    """Goal lengths from actions: L0 x mean of the actuators touching a spring (physics §4)."""
     goal, touched, springs, rest0 = st.goal, topo.touched, topo.act_springs, topo.rest0
     for i in range(topo.w_touch[w], topo.w_touch[w + 1]):
         goal[touched[i]] = 0.0
@@ -1042,7 +1043,7 @@ def _prepare(cx, w, p0, dyn_surf, s0, s1, prof, t):
 
 @jit_inline
 def _contacts(cx, ox, lx, w, prof, t):
-    """Collision forces of world ``w`` from the current state (spec 5) once its pair list is
+    """Collision forces of world ``w`` from the current state (physics §5) once its pair list is
     valid; returns (the instability verdict, t)."""
     boxes, static, rc, pairs, pair_count, pair_seg, cert = lx[:7]
     obj_static, obj_robot, obj_surf, narrow, w_obj, w_pcap = lx[7:13]
@@ -1095,7 +1096,8 @@ def _contacts(cx, ox, lx, w, prof, t):
 
 @jit_inline
 def _track(dyn, pos, vx, w, velocities, prof, t):
-    """End a substep of world ``w`` after its projection: true velocities (spec 3.5; unless
+    """End a substep of world ``w`` after its projection: true velocities (physics §3.2 step 5;
+    unless
     ``velocities`` is False: the lanes' projection made them), motion tracking for the pair
     list and the certificates. Returns (True if a new certificate epoch must start, t)."""
     u, pos_last, ref_pos, cert_pos, list_ok, cert_margin, cert_moved = vx
@@ -1150,7 +1152,7 @@ def _step_world(topo, st, w, action):
     list_ok, stage = st.list_ok, st.stage
     t = _lap(prof, w, _STEP, t)
     for _ in range(K.SUBSTEPS):
-        # 1. collision forces from the current state (spec 5) and the instability verdict
+        # 1. collision forces from the current state (physics §5) and the instability verdict
         t = _prepare(cx, w, p0, dyn_surf, s0, s1, prof, t)
         if not list_ok[w]:
             _build_pairs(topo, st, w)
@@ -1166,7 +1168,7 @@ def _step_world(topo, st, w, action):
         if renew:
             _new_epoch(topo, st, w)
         t = _lap(prof, w, _VEL, t)
-        # 6. instability ends the step at once (spec 3.1)
+        # 6. instability ends the step at once (physics §3.1)
         if unstable:
             return True
     _snapshot(topo, st, w)
@@ -1280,7 +1282,7 @@ def _step_lanes(topo, st, g, actions, active, unstable):
             if renew:
                 _new_epoch(topo, st, w)
             t = _lap(prof, w, _VEL, t)
-            if unst[lane]:  # instability ends this world's step at once (spec 3.1)
+            if unst[lane]:  # instability ends this world's step at once (physics §3.1)
                 unstable[w] = True
                 live[lane] = False
                 n_live -= 1
@@ -1326,7 +1328,7 @@ def step_batch(topo, st, actions, active, unstable):
 
 @jit
 def reset_worlds(topo, st, mask):
-    """Reset the worlds in ``mask`` to snapshot 0 (spec 3.1: positions, velocities, u = v)."""
+    """Reset the worlds in ``mask`` to snapshot 0 (physics §3.1: positions, velocities, u = v)."""
     for w in range(mask.shape[0]):
         if not mask[w]:
             continue

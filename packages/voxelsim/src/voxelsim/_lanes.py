@@ -80,7 +80,7 @@ def lanes_store(LS, LR, rest, s0, s1, vel, dyn_pts, d0, n_dyn, lane):
 
 @jit
 def _springs(sa, sb, sk, LR, LG, LS, relax):
-    """Spring forces of spec 3.2 for four lanes; stage 1 (``relax``) relaxes the rest
+    """Spring forces of physics §3.2 for four lanes; stage 1 (``relax``) relaxes the rest
     lengths first, with the same square root (as ``_kernels._relax_spring_forces``), and reads
     the positions from X0 (stage 1's positions: XS is not written for it).
 
@@ -151,7 +151,7 @@ def _acceleration(LS, p, lane, VS):
 
 @jit
 def _plane_terms(LS, n_dyn, XS, VS):
-    """The y < 0 plane's force terms at the stage state (spec 3.3; position and velocity in
+    """The y < 0 plane's force terms at the stage state (physics §3.3; position and velocity in
     columns ``XS`` and ``VS``), -0.0 out of contact."""
     for p in range(n_dyn):
         for lane in range(NL):
@@ -234,7 +234,7 @@ def _last_points(LS, n_dyn):
 
 @jit
 def length_correction(dx, dy, dd, L0, hi, lo):
-    """The projection test of spec 3.4 for a spring of extent ``(dx, dy)``, ``dd = dx^2 +
+    """The projection test of physics §3.4 for a spring of extent ``(dx, dy)``, ``dd = dx^2 +
     dy^2``, rest length ``L0`` and bounds ``hi``, ``lo``: its correction, or (0, 0, False).
     Shared with ``_kernels._limit``."""
     d = math.sqrt(dd)
@@ -270,7 +270,7 @@ def _sure(LS, a, b, q0, q1):
 
 @jit
 def _project(LS, proj, n_dyn, dfixed):
-    """Edge-length projection (spec 3.4, as ``_kernels._project``) on the lanes' XS columns:
+    """Edge-length projection (physics §3.4, as ``_kernels._project``) on the lanes' XS columns:
     pass A over the active springs, simultaneous, with the correction of each lane summed in
     its IX columns (free after RK4); pass B over the rigid cells' sides, in order.
 
@@ -327,7 +327,7 @@ def _project(LS, proj, n_dyn, dfixed):
 
 @jit
 def rk4(LS, LR, LG, sp, dyn_pts, d0, dfixed, live, pos, coll, planed, in_lanes):
-    """One substep's relaxation and RK4 (spec 3.2 steps 2-3) for the lanes of a group. The
+    """One substep's relaxation and RK4 (physics §3.2 steps 2-3) for the lanes of a group. The
     new positions go to the XS columns for :func:`project` if ``in_lanes``, else straight to
     the ``live`` lanes' worlds; the velocities stay in the lanes (see :func:`lanes_begin`).
 
@@ -382,8 +382,9 @@ def rk4(LS, LR, LG, sp, dyn_pts, d0, dfixed, live, pos, coll, planed, in_lanes):
 
 @jit
 def project(LS, proj, dyn_pts, d0, dfixed, live, pos, u, pos_last):
-    """The edge-length projection (spec 3.4) after :func:`rk4` in the lanes, then the
-    ``live`` lanes' positions written back to ``pos`` with their true velocities (spec 3.5:
+    """The edge-length projection (physics §3.4) after :func:`rk4` in the lanes, then the
+    ``live`` lanes' positions written back to ``pos`` with their true velocities (physics §3.2
+    step 5:
     ``u = (x - x_last) / dt``, x_last being the substep's start, column X0, four lanes in one
     packed division); ``proj`` as in :func:`_project`."""
     n_dyn = dfixed.shape[0]

@@ -3,7 +3,7 @@
 Every world's points, springs, cells and objects are concatenated; ``w_*`` offset arrays give
 each world's range and all indices are global. Precomputed subsets keep the per-substep work
 to what can change a result: *dynamic* points (free points, plus fixed points that share a
-spring with a free point or belong to a rigid cell, whose in-stage motion the spec keeps) and
+spring with a free point or belong to a rigid cell, whose in-stage motion physics §3.2 keeps) and
 the springs that touch them. Fixed terrain that touches no free point is never integrated.
 """
 
@@ -387,7 +387,7 @@ def _sure_inside(L0: np.ndarray, lo: float, hi: float) -> np.ndarray:
 
     A relative margin of 1e-9 dwarfs the rounding of the square root, the division and these
     products (~1e-16 each), so a spring whose squared length is in range needs neither the
-    square root nor the division of the projection test (spec 3.4) to know it passes.
+    square root nor the division of the projection test (physics §3.4) to know it passes.
     """
     return np.ascontiguousarray(
         np.stack([(lo * L0) ** 2 * (1 + 1e-9), (hi * L0) ** 2 * (1 - 1e-9)], axis=1)

@@ -70,7 +70,7 @@ class Simulator:
             active: Optional ``(B,)`` bool mask; worlds not active are left untouched.
 
         Returns:
-            ``(B,)`` bool: the world's step was unstable (spec 5.6); its snapshot and step
+            ``(B,)`` bool: the world's step was unstable (physics §5.6); its snapshot and step
             counter did not advance, and the caller should reset it.
 
         Raises:
@@ -112,7 +112,7 @@ class Simulator:
             )
         return np.ascontiguousarray(arr)
 
-    # -- state access (spec 6): snapshots, not the live state
+    # -- state access (physics §6): snapshots, not the live state
     def _range(self, world: int, name: str | None) -> slice:
         if not 0 <= world < self.n_worlds:
             raise IndexError(f"world {world} out of range 0..{self.n_worlds - 1}")
@@ -166,12 +166,12 @@ class Simulator:
         return self._pick(which, False)[self._range(world, name)].mean(axis=0)
 
     def orientation(self, world: int, name: str) -> float:
-        """Rotation of an object since step 0 in [0, 2 pi], counter-clockwise (spec 6)."""
+        """Rotation of an object since step 0 in [0, 2 pi], counter-clockwise (physics §6)."""
         return orientation(self.positions(world, name), self.positions(world, name, "initial"))
 
 
 def orientation(points: np.ndarray, initial: np.ndarray) -> float:
-    """EvoGym's orientation of ``points`` relative to ``initial`` (spec 6, quirks included)."""
+    """EvoGym's orientation of ``points`` relative to ``initial`` (physics §6, quirks included)."""
     P = points - points.mean(axis=0)
     Q = initial - initial.mean(axis=0)
     m = np.sqrt((P * P).sum(axis=1))

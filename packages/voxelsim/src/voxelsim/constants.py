@@ -1,4 +1,4 @@
-"""Physical constants of the EvoGym model (spec section 1), exact values."""
+"""Physical constants of the EvoGym model (physics §1), exact values."""
 
 import math
 
@@ -22,8 +22,8 @@ K_ACT_DIAG = K_ACT_SIDE / 2.0
 K_SOFT_SIDE = 3e8 / 6.0
 K_SOFT_DIAG = K_SOFT_SIDE / 4.0
 
-RELAX = 0.006  # rest-length relaxation factor (spec 3.2)
-STRETCH_HI, STRETCH_LO, STRETCH_CORR = 1.25, 0.75, 0.8  # projection pass A (spec 3.4)
+RELAX = 0.006  # rest-length relaxation factor (physics §3.2)
+STRETCH_HI, STRETCH_LO, STRETCH_CORR = 1.25, 0.75, 0.8  # projection pass A (physics §3.4)
 RIGID_HI, RIGID_LO, RIGID_CORR = 1.03, 0.97, 0.5  # projection pass B, rigid sides
 
 K_CONTACT = 300000.0 * 7.0

@@ -1,7 +1,7 @@
-"""The four EvoGym task worlds (spec section 7) as lists of :class:`WorldObject`.
+"""The four EvoGym task worlds (physics §7) as lists of :class:`WorldObject`.
 
 Each function takes the robot body and returns the objects of the world with the robot placed
-where the task places it. The layouts are written from the spec's description of EvoGym's
+where the task places it. The layouts are written from docs/physics.md §7's description of EvoGym's
 world files (``WalkingFlat``, ``CarrySmallRect``, ``PushSmallRect``, ``SoftBridge``).
 """
 

@@ -1,0 +1,34 @@
+"""Facts that two packages must state alike because neither may import the other."""
+
+import numpy as np
+from hypothesis import given, settings
+from hypothesis import strategies as st
+from hypothesis.extra.numpy import arrays
+
+import morph_evolve as me
+import voxelsim as vs
+from voxelsim._build import is_connected as sim_is_connected
+
+GRIDS = st.tuples(st.integers(1, 6), st.integers(1, 6)).flatmap(
+    lambda shape: arrays(np.int64, shape, elements=st.integers(0, 4))
+)
+
+
+@settings(max_examples=300, deadline=None)
+@given(GRIDS)
+def test_connectivity_agrees_between_the_ga_and_the_simulator(grid):
+    """morph-evolve's body check (physics §8.1) and voxelsim's object check under full
+    connectivity (physics §2.1) accept exactly the same grids."""
+    assert me.is_connected(grid) == sim_is_connected(grid)
+
+
+@settings(max_examples=100, deadline=None)
+@given(st.integers(0, 10**6))
+def test_every_sampled_body_builds_as_a_world(seed):
+    """A body the GA samples or mutates is one the simulator accepts."""
+    rng = np.random.default_rng(seed)
+    body = me.sample_body((5, 5), rng)
+    child = me.mutate(body, rng)
+    for grid in (body, child):
+        if grid is not None:
+            vs.build_world(vs.worlds.walker(grid))
