@@ -1,4 +1,4 @@
-"""The spring-force loop, scalar vs lanes of worlds (design-notes: "Lanes of worlds").
+"""The spring-force loop, scalar vs lanes of worlds (docs/benchmarks.md: "Lanes of worlds").
 
 Times one RK4 force pass over the active springs of a task world three ways, in nanoseconds
 per spring and world: the engine's scalar loop (``_spring_forces``, one world; one Python
