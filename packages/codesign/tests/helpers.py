@@ -30,7 +30,7 @@ def codesign(*args: str, check: bool = True, timeout: float = 600) -> subprocess
 def exports(folder: Path) -> dict[str, str]:
     return {
         t: codesign("export", str(folder), "--table", t).stdout
-        for t in ("bodies", "curves", "steps", "generations")
+        for t in ("bodies", "curves", "ppo", "steps", "generations")
     }
 
 

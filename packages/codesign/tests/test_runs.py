@@ -60,9 +60,19 @@ def test_a_run_stores_everything(tmp_path, task):
         energy = table(db, f"SELECT energy, steps FROM episodes WHERE body_id={b}")
         assert energy
         assert all(e > 0 and s > 0 for e, s in energy)
+        # PPO's diagnostics for every iteration the body trained, 0..budget
+        stats = table(db, "SELECT iteration, approx_kl, clip_fraction, entropy FROM ppo_stats "
+                      f"WHERE body_id={b} AND kind='run' ORDER BY iteration")  # fmt: skip
+        assert [r[0] for r in stats] == list(range(budget + 1))
+        assert all(kl >= 0 and 0 <= clip <= 1 and ent > 0 for _, kl, clip, ent in stats)
     shown = codesign("show", str(folder)).stdout
     assert "best fitness" in shown
     assert "finished" in shown
+    assert "best body's PPO" in shown
+    ppo = codesign("export", str(folder), "--table", "ppo").stdout.splitlines()
+    assert ppo[0] == "body_id,kind,iteration,policy_loss,value_loss,entropy,approx_kl," \
+        "clip_fraction,explained_variance"  # fmt: skip
+    assert len(ppo) == 1 + sum(budget + 1 for budget in ctrl.values())
 
 
 def _wait_for(proc, needle, lines):

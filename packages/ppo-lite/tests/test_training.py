@@ -176,3 +176,28 @@ def test_members_move_between_populations():
     )
     with pytest.raises(ValueError, match="slot 1"):
         nxt.load_member(1, survivor)
+
+
+def test_training_diagnostics_are_recorded_per_iteration_and_member():
+    """One row per controller and iteration with every diagnostic; their ranges hold; the
+    first iteration's entropy is the initial policy's (std 1: 0.5 log(2 pi e) per action
+    dimension); a member's rows are those it has alone (the batch changes nothing)."""
+    dims = ((3, 1), (4, 2))
+    t = trainer(dims)
+    t.train(5)
+    for k, (_, actions) in enumerate(dims):
+        rows = t.stats[k]
+        assert [r["iteration"] for r in rows] == list(range(5))
+        assert all(set(r) == {"iteration", *pl.STAT_NAMES} for r in rows)
+        for r in rows:
+            assert r["approx_kl"] >= 0
+            assert 0 <= r["clip_fraction"] <= 1
+            assert r["value_loss"] >= 0
+            assert r["explained_variance"] <= 1
+        assert rows[0]["entropy"] == pytest.approx(
+            actions * 0.5 * np.log(2 * np.pi * np.e), rel=1e-2
+        )
+    alone = trainer((dims[1],), seed=1)
+    alone.train(5)
+    for mine, theirs in zip(t.stats[1], alone.stats[0], strict=True):
+        assert mine == pytest.approx(theirs, rel=1e-5, abs=1e-7)

@@ -17,6 +17,7 @@ from codesign.config import (
     normalise_task,
     preset,
 )
+from codesign.inspect_run import EXPORT_TABLES
 from codesign.store import RunStore, StoreError
 from codesign.workers import WorkerError
 
@@ -271,7 +272,7 @@ def show(folder) -> None:
 @click.option("--format", "fmt", type=click.Choice(["csv"]), default="csv", show_default=True)
 @click.option(
     "--table",
-    type=click.Choice(["bodies", "curves", "steps", "generations", "llm"]),
+    type=click.Choice(EXPORT_TABLES),
     default="bodies",
     show_default=True,
 )

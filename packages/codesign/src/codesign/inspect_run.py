@@ -6,7 +6,7 @@ import csv
 import io
 import math
 
-from codesign.store import RunStore
+from codesign.store import PPO_STATS, RunStore
 
 MATERIAL_CHARS = {0: ".", 1: "R", 2: "S", 3: "H", 4: "V", 5: "F"}
 MATERIAL_STYLES = {
@@ -16,7 +16,7 @@ MATERIAL_STYLES = {
     4: "black on dodger_blue2",
     5: "black on grey30",
 }
-EXPORT_TABLES = ("bodies", "curves", "steps", "generations", "llm")
+EXPORT_TABLES = ("bodies", "curves", "ppo", "steps", "generations", "llm")
 
 
 def summary(store: RunStore) -> dict:
@@ -41,7 +41,13 @@ def summary(store: RunStore) -> dict:
         "last_steps": [s for s in steps if s["generation"] == last],
         "trained_bodies": len(in_progress),
         "reevaluated": len(store.reevaluations()),
+        "best_ppo": _last_stats(store, best["body_id"]) if best else None,
     }
+
+
+def _last_stats(store: RunStore, body: int) -> dict | None:
+    rows = [r for r in store.ppo_stats("run") if r["body_id"] == body]
+    return rows[-1] if rows else None
 
 
 def show(store: RunStore, console) -> None:
@@ -75,6 +81,16 @@ def show(store: RunStore, console) -> None:
                 f"{b['fitness']:.4f} (body {b['body_id']}, generation "
                 f"{b['generation']}, budget {b['budget']}, alpha {b['alpha']:.3g} "
                 f"({b['status']} fit, {cfg.mi_rule} MI rule), A {b['potential']:.3g})",
+            )
+        )
+    if s["best_ppo"]:
+        st = s["best_ppo"]
+        rows.append(
+            (
+                "best body's PPO",
+                f"iteration {st['iteration']}: approx KL {st['approx_kl']:.2g}, clip fraction "
+                f"{st['clip_fraction']:.2f}, entropy {st['entropy']:.3g}, explained variance "
+                f"{st['explained_variance']:.2f} (all: `export --table ppo`)",
             )
         )
     if s["last_steps"]:
@@ -163,6 +179,11 @@ def export(store: RunStore, table: str) -> str:
             for b, pts in sorted(store.curves(kind).items()):
                 for it, v in pts:
                     w.writerow([b, kind, it, _fmt(v)])
+    elif table == "ppo":
+        w.writerow(["body_id", "kind", "iteration", *PPO_STATS])
+        for kind in ("run", "reeval"):
+            for r in store.ppo_stats(kind):
+                w.writerow([r["body_id"], kind, r["iteration"], *(_fmt(r[n]) for n in PPO_STATS)])
     elif table == "steps":
         w.writerow(
             [

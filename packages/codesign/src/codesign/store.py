@@ -58,13 +58,19 @@ CREATE TABLE evaluations(
 CREATE TABLE reevaluations(
     body_id INTEGER PRIMARY KEY, iterations INTEGER NOT NULL, fitness REAL,
     potential REAL, alpha REAL, status TEXT NOT NULL);
+CREATE TABLE ppo_stats(
+    body_id INTEGER NOT NULL, kind TEXT NOT NULL, iteration INTEGER NOT NULL,
+    policy_loss REAL, value_loss REAL, entropy REAL, approx_kl REAL, clip_fraction REAL,
+    explained_variance REAL, PRIMARY KEY(body_id, kind, iteration));
 CREATE TABLE llm_calls(
     call INTEGER PRIMARY KEY, generation INTEGER NOT NULL, messages TEXT NOT NULL,
     params TEXT NOT NULL, answer TEXT, error TEXT);
 """
 # Tables added after FORMAT was first written: a folder without them is opened and they are
 # created (additive, nothing else changes).
-ADDED_TABLES = ("llm_calls",)
+ADDED_TABLES = ("llm_calls", "ppo_stats")  # created when an older run folder is opened
+PPO_STATS = ("policy_loss", "value_loss", "entropy", "approx_kl", "clip_fraction",
+             "explained_variance")  # fmt: skip
 
 
 def _columns(conn: sqlite3.Connection) -> dict[str, list[str]]:
@@ -308,6 +314,17 @@ class RunStore:
             out.setdefault(b, []).append((it, _num(v)))
         return out
 
+    def ppo_stats(self, kind: str) -> list[dict]:
+        """PPO's training diagnostics per body and iteration (ppo-lite's STAT_NAMES)."""
+        rows = self.conn.execute(
+            f"SELECT body_id, iteration, {', '.join(PPO_STATS)} FROM ppo_stats WHERE kind = ? "
+            "ORDER BY body_id, iteration",
+            (kind,),
+        )
+        names = ("body_id", "iteration", *PPO_STATS)
+        return [{n: (_num(v) if n in PPO_STATS else v) for n, v in zip(names, r, strict=True)}
+                for r in rows]  # fmt: skip
+
     def commit_training(self, kind: str, results: Sequence[dict]) -> None:
         """One training segment: new controller files (already written), their budgets, the
         new curve points and the evaluation episodes, in one transaction; old files go after."""
@@ -323,6 +340,11 @@ class RunStore:
                     "INSERT OR REPLACE INTO curve_points VALUES (?, ?, ?, ?)",
                     [(b, kind, int(it), _real(v)) for it, v in r["curve"]],
                 )
+                self.conn.executemany(
+                    "INSERT OR REPLACE INTO ppo_stats VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?)",
+                    [(b, kind, int(row["iteration"]), *(_real(row[n]) for n in PPO_STATS))
+                     for row in r.get("stats", ())],
+                )  # fmt: skip
                 ep = r["episode"]
                 self.conn.execute(
                     "INSERT OR REPLACE INTO episodes VALUES (?, ?, ?, ?, ?, ?)",

@@ -138,6 +138,7 @@ def run_segment(job: SegmentJob, progress: Callable[[int], None] | None = None) 
             "budget": job.target,
             "state": _dump(trainer.member_state(k)),
             "curve": list(trainer.curves[k]),
+            "stats": list(trainer.stats[k]),  # this segment's iterations
             "episode": episodes[k],
         }
         for k in range(K)

@@ -7,11 +7,12 @@ from ppo_lite.config import PPOConfig
 from ppo_lite.gae import gae
 from ppo_lite.running import RunningMeanStd, RunningMeanStdBatch
 from ppo_lite.toy import PointMassVectorEnv
-from ppo_lite.trainer import PopulationTrainer, Trainer
+from ppo_lite.trainer import STAT_NAMES, PopulationTrainer, Trainer
 
 __version__ = "0.1.0"
 
 __all__ = [
+    "STAT_NAMES",
     "PPOConfig",
     "PointMassVectorEnv",
     "PopulationTrainer",

@@ -24,6 +24,19 @@ from ppo_lite.running import RunningMeanStdBatch
 
 LOG_SQRT_2PI = 0.5 * math.log(2 * math.pi)
 CHECKPOINT_FORMAT = "ppo-lite/1"
+STAT_NAMES = (
+    "policy_loss",
+    "value_loss",
+    "entropy",
+    "approx_kl",
+    "clip_fraction",
+    "explained_variance",
+)
+"""Training diagnostics of an iteration (:attr:`PopulationTrainer.stats`): the first five are
+means over the iteration's minibatch updates (``approx_kl`` is the estimator
+``mean((r - 1) - log r)`` of the minibatch before its update, ``clip_fraction`` the share of
+samples with ``|r - 1| > clip``); ``explained_variance`` is ``1 - Var(R - V) / Var(R)`` of the
+rollout's returns R and value predictions V (NaN when Var(R) = 0)."""
 
 
 def ppo_losses(logp, old_logp, adv, value, old_value, ret, entropy, clip: float):
@@ -109,6 +122,8 @@ class PopulationTrainer:
         self.iteration = np.zeros(K, dtype=np.int64)  # index of each controller's next update
         self.episodes = np.zeros(K, dtype=np.int64)  # training episodes finished
         self.curves: list[list[tuple[int, float]]] = [[] for _ in range(K)]
+        # per controller: {"iteration": j, <STAT_NAMES>...} of every iteration this trainer ran
+        self.stats: list[list[dict]] = [[] for _ in range(K)]
         self._obs = self._reset_envs()
 
     # ------------------------------------------------------------------ parameters
@@ -258,8 +273,12 @@ class PopulationTrainer:
         with torch.no_grad():
             next_value = self._actor_critic(self._normalize(self._obs))[2]
         adv, ret = gae(rew_b, val_b, done_b, next_value, c.gamma, c.gae_lambda)
-        self._update(obs_b, act_b, logp_b, val_b, adv, ret, lr)
+        stats = self._update(obs_b, act_b, logp_b, val_b, adv, ret, lr)
         finished = self.iteration.copy()
+        for k in range(K):
+            row = {"iteration": int(finished[k])}
+            row.update({name: float(stats[i, k]) for i, name in enumerate(STAT_NAMES)})
+            self.stats[k].append(row)
         self.iteration += 1
         due = (finished % c.eval_interval == 0) & (self.episodes > 1)
         if due.any():
@@ -267,7 +286,9 @@ class PopulationTrainer:
             for k in np.flatnonzero(due):
                 self.curves[k].append((int(finished[k]), float(scores[k])))
 
-    def _update(self, obs_b, act_b, logp_b, val_b, adv, ret, lr) -> None:
+    def _update(self, obs_b, act_b, logp_b, val_b, adv, ret, lr) -> torch.Tensor:
+        """The iteration's 4 x 4 minibatch updates; returns the diagnostics of
+        :data:`STAT_NAMES` as a ``(6, K)`` tensor (computed aside, changing nothing)."""
         c, K = self.config, self.K
         N = c.num_steps * self.E
 
@@ -279,6 +300,7 @@ class PopulationTrainer:
         adv = (adv - adv.mean(dim=1, keepdim=True)) / (adv.std(dim=1, keepdim=True) + 1e-5)
         mb = N // c.minibatches
         rows = torch.arange(K)[:, None]
+        sums = torch.zeros((len(STAT_NAMES), K), dtype=torch.float64)
         for _ in range(c.epochs):
             perm = torch.stack([torch.randperm(N, generator=g) for g in self.gens])
             for m in range(c.minibatches):
@@ -296,10 +318,24 @@ class PopulationTrainer:
                     c.clip,
                 )
                 loss = value_loss * c.value_coef + action_loss - entropy * c.entropy_coef
+                with torch.no_grad():
+                    log_ratio = logp - old_logp[rows, idx]
+                    ratio = torch.exp(log_ratio)
+                    sums[0] += action_loss.double()
+                    sums[1] += value_loss.double()
+                    sums[2] += entropy.double()
+                    sums[3] += ((ratio - 1) - log_ratio).mean(dim=1).double()
+                    sums[4] += ((ratio - 1).abs() > c.clip).double().mean(dim=1)
                 for p in self.params.values():
                     p.grad = None
                 loss.sum().backward()  # controllers' parameters are disjoint slices
                 self._clip_and_step(lr)
+        sums[:5] /= c.epochs * c.minibatches
+        ret64, val64 = ret.double(), old_v.double()
+        var_ret = ret64.var(dim=1)
+        explained = 1 - (ret64 - val64).var(dim=1) / var_ret
+        sums[5] = torch.where(var_ret > 0, explained, torch.full_like(explained, math.nan))
+        return sums
 
     def _clip_and_step(self, lr: np.ndarray) -> None:
         """Per-controller gradient-norm clipping and Adam (torch.optim.Adam's formula)."""
