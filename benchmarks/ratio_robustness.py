@@ -66,6 +66,19 @@ def steps_of(folder: Path) -> list[dict]:
     return out
 
 
+def leave_one_out_swing(alphas: np.ndarray, survivors: np.ndarray, rule: str) -> float:
+    """The largest factor by which r changes when one member leaves the step (from the
+    population, and from the survivors if it is one)."""
+    r = ac.mi.mi_ratio(alphas[survivors], alphas, rule)
+    worst = 1.0
+    for i in range(alphas.size):
+        keep = np.arange(alphas.size) != i
+        r_i = ac.mi.mi_ratio(alphas[keep & survivors], alphas[keep], rule)
+        if math.isfinite(r) and math.isfinite(r_i) and r > 0 and r_i > 0:
+            worst = max(worst, r_i / r, r / r_i)
+    return worst
+
+
 def analyse(step: dict) -> dict:
     cfg, ids, surv = step["cfg"], step["ids"], set(step["survivors"])
     in_surv = [i in surv for i in ids]
@@ -88,6 +101,8 @@ def analyse(step: dict) -> dict:
         r_robust=ac.mi.mi_ratio(a_rob[mask], a_rob, "robust"),
         r_thr=cfg.r_thr,
     )
+    for rule, alphas in (("paper", a_paper), ("robust", a_rob)):
+        row[f"swing_{rule}"] = leave_one_out_swing(alphas, mask, rule)
     row["stored_r_matches"] = bool(
         math.isclose(row["r_paper"], step["stored_r"], rel_tol=1e-9)
         or (math.isnan(row["r_paper"]) and step["stored_r"] is None)
@@ -126,6 +141,10 @@ def main() -> None:
     for rule in ("paper", "identified", "robust"):
         on = sum(r[f"on_{rule}"] for r in rows)
         print(f"train on (r > r_thr) under the {rule:10s} rule: {on}/{n} steps")
+    for rule in ("paper", "robust"):
+        swings = [r[f"swing_{rule}"] for r in rows]
+        print(f"one member leaving moves r by a factor up to (median over steps, max) under the "
+              f"{rule} rule: {np.median(swings):.3g}, {max(swings):.3g}")  # fmt: skip
     flips = sum(r["on_paper"] != r["on_identified"] for r in rows)
     print(f"steps whose decision changes when the bound fits are left out: {flips}/{n}")
     print(f"stored r reproduced by the paper rule: {all(r['stored_r_matches'] for r in rows)}")
