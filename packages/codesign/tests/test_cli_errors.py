@@ -141,3 +141,30 @@ def test_a_folder_in_use_is_refused(tmp_path):
         holder.close()
     out = run_cli("show", str(folder))  # reading needs no lock
     assert out.exit_code == 0, out.output
+
+
+def test_folders_of_older_and_newer_versions_open(tmp_path):
+    """A folder from before a table was added gets it when opened (kept data untouched); a
+    table that a newer version added is left alone; a changed table is refused."""
+    from synthetic import make_run
+
+    from codesign.store import RunStore
+
+    folder = make_run(tmp_path / "r", [{"members": [0, 1], "fitness": {0: 1.0, 1: 2.0},
+                                        "alpha": {0: 1.0, 1: 2.0}, "survivors": [1],
+                                        "iterations": 20}])  # fmt: skip
+    db = folder / "run.sqlite"
+    with sqlite3.connect(db) as conn:
+        before = conn.execute("SELECT * FROM curve_points ORDER BY 1, 2, 3").fetchall()
+        conn.execute("DROP TABLE ppo_stats")
+        conn.execute("DROP TABLE llm_calls")
+        conn.execute("CREATE TABLE from_the_future(x INTEGER)")
+    with RunStore.open(folder) as store:
+        assert store.ppo_stats("run") == []
+        assert store.llm_calls() == []
+    with sqlite3.connect(db) as conn:
+        assert conn.execute("SELECT * FROM curve_points ORDER BY 1, 2, 3").fetchall() == before
+        conn.execute("ALTER TABLE bodies ADD COLUMN colour TEXT")
+    out = run_cli("show", str(folder))
+    assert out.exit_code != 0
+    assert "written by another codesign version" in out.output

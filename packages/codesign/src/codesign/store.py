@@ -193,13 +193,14 @@ class RunStore:
             raise StoreError(f"{db} is not a codesign run (format {rows.get('format')!r})")
         found, expected = _columns(conn), _expected_columns()
         missing = sorted(set(expected) - set(found))
-        if missing and set(missing) <= set(ADDED_TABLES) and set(found) < set(expected):
+        if missing and set(missing) <= set(ADDED_TABLES):
             with _transaction(conn):
                 for stmt in SCHEMA.split(";"):
                     if any(f"CREATE TABLE {name}(" in stmt for name in missing):
                         conn.execute(stmt)
             found = _columns(conn)
-        if found != expected:
+        if any(found.get(table) != columns for table, columns in expected.items()):
+            # tables a newer version added are left alone; a changed or missing one is not
             conn.close()
             raise StoreError(
                 f"{db} was written by another codesign version (its tables differ from "
