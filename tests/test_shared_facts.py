@@ -32,3 +32,14 @@ def test_every_sampled_body_builds_as_a_world(seed):
     for grid in (body, child):
         if grid is not None:
             vs.build_world(vs.worlds.walker(grid))
+
+
+def test_the_task_list_is_the_one_voxelgym_registers():
+    """codesign keeps its own copy (importing voxelgym would cost the CLI a second at
+    startup); this pins them together, and LASeR has a prompt for every task."""
+    import voxelgym
+    from codesign.config import TASKS
+    from morph_laser.prompts import TASKS as PROMPTED
+
+    assert TASKS == tuple(voxelgym.TASKS)
+    assert set(PROMPTED) == set(TASKS)

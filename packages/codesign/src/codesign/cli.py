@@ -11,6 +11,7 @@ import click
 
 from codesign.config import (
     PRESETS,
+    TASKS,
     ConfigError,
     RunConfig,
     load_toml,
@@ -602,7 +603,7 @@ def doctor() -> None:
     state = f"{kernels} compiled kernels" if kernels else "empty: the first run compiles (~1 min)"
     click.echo(f"engine cache   {engine.cache_dir()} ({state})")
     speeds = tp.cache_path()
-    known = [t for t in ("Walker-v0", "Carrier-v0", "Pusher-v0", "BridgeWalker-v0") if tp.known(t)]
+    known = [t for t in TASKS if tp.known(t)]
     click.echo(
         f"speed cache    {speeds} ({', '.join(known) if known else 'nothing measured yet'})"
     )

@@ -13,14 +13,19 @@ from dataclasses import dataclass, fields
 from pathlib import Path
 from typing import Any
 
-import adacontrol as ac
-
 TASKS = ("Walker-v0", "Carrier-v0", "Pusher-v0", "BridgeWalker-v0")
 SEARCHES = ("ga", "morphvae", "laser")
 
 
 class ConfigError(ValueError):
     """A run setting is missing, unknown or out of range (the message names it)."""
+
+
+def _mi_rules() -> tuple[str, ...]:
+    """adacontrol's MI rules, imported when needed (it brings scipy: slow for ``--help``)."""
+    from adacontrol.mi import MI_RULES
+
+    return MI_RULES
 
 
 @dataclass(frozen=True)
@@ -124,8 +129,8 @@ class RunConfig:
             (self.c_star > 0, f"c_star must be > 0, got {self.c_star}"),
             (self.survivor_rule in ("prefix", "evogym"), "survivor_rule: prefix or evogym"),
             (
-                self.mi_rule in ac.MI_RULES,
-                f"unknown mi_rule {self.mi_rule!r}; choose one of {', '.join(ac.MI_RULES)}",
+                self.mi_rule in _mi_rules(),
+                f"unknown mi_rule {self.mi_rule!r}; choose one of {', '.join(_mi_rules())}",
             ),
             (self.fit_increment >= 1, f"fit_increment must be >= 1, got {self.fit_increment}"),
             (

@@ -16,8 +16,6 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-ACTION_LOW, ACTION_HIGH = 0.6, 1.6
-
 
 @dataclass
 class SegmentJob:
@@ -81,6 +79,8 @@ def evaluation_episode(
     mask = np.arange(trainer.A)[None] < dims[:, None]
     if on_step is not None:
         on_step(0)
+    from voxelgym.envs import ACTION_HIGH, ACTION_LOW  # physics §3.1, one definition
+
     while running.any():
         act = trainer.act(raw)
         applied = np.clip(act + shift, ACTION_LOW, ACTION_HIGH)

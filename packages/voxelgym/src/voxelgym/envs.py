@@ -12,7 +12,7 @@ import voxelsim as vs
 from voxelgym import _tasks
 from voxelgym.render import Camera, render_world
 
-ACTION_LOW, ACTION_HIGH = 0.6, 1.6
+ACTION_LOW, ACTION_HIGH = vs.constants.ACTION_MIN, vs.constants.ACTION_MAX  # physics §3.1
 OBS_BOUND = _tasks.OBS_BOUND
 
 
