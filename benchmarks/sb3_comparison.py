@@ -7,7 +7,9 @@ set up as v1: 4 envs x 128 steps, batch 128, 4 epochs, lr 2.5e-4 with v1's linea
 19531 updates, clip 0.1 for ratio and value, entropy 0.01, value 0.5, grad norm 0.5, GAE
 0.95, gamma 0.99, separate 64-64 tanh actor and critic, VecNormalize of observations and
 rewards with clip 10. What SB3 does differently from v1 (and ppo-lite) is listed in
-``SB3_DIFFERENCES``; the ones that matter are measured by rerunning with one changed.
+``SB3_DIFFERENCES``; ``--variant name=value`` (repeatable) adds ppo-lite runs with one of
+ppo-lite's SB3 switches (``advantage_norm=minibatch``, ``time_limit_bootstrap=True``,
+``actor_head_gain=0.01``, ``critic_head_gain=1.0``, ``value_loss=sb3``) to measure it.
 
 Jobs run in ``--workers`` one-thread processes; each finished job is saved under ``--out``,
 so an interrupted comparison resumes where it stopped. Prints per (task, learner) the mean
@@ -40,6 +42,7 @@ SB3_DIFFERENCES = {
     "time-limit bootstrapping": "SB3 adds gamma V(s_T) at a truncation; v1 (use_proper_time_"
     "limits off) and ppo-lite treat the time limit as a terminal state",
     "initial scales": "SB3 actor head gain 0.01, value head 1; v1 and ppo-lite 1 and sqrt(2)",
+    "value loss": "SB3 (V_clipped - R)^2; v1 and ppo-lite 0.5 max((V - R)^2, (V_clipped - R)^2)",
     "evaluation start": "v1 and ppo-lite evaluate only once two training episodes ended "
     "(from iteration 3 on with 500-step episodes); SB3 here from iteration 0",
 }
@@ -50,7 +53,20 @@ def one_thread() -> None:
         os.environ[var] = "1"
 
 
-def run_ppo_lite(task: str, seed: int, iterations: int, every: int) -> list:
+def parse_variant(text: str) -> dict:
+    """``name=value`` of a PPOConfig switch (``advantage_norm=minibatch``, ...)."""
+    if not text:
+        return {}
+    name, _, value = text.partition("=")
+    if value in ("True", "False"):
+        return {name: value == "True"}
+    try:
+        return {name: float(value)}
+    except ValueError:
+        return {name: value}
+
+
+def run_ppo_lite(task: str, seed: int, iterations: int, every: int, variant: str = "") -> list:
     import torch
 
     import ppo_lite as pl
@@ -58,7 +74,7 @@ def run_ppo_lite(task: str, seed: int, iterations: int, every: int) -> list:
 
     torch.set_num_threads(1)
     body = np.array(BODY)
-    cfg = pl.PPOConfig(eval_interval=every, seed=seed)
+    cfg = pl.PPOConfig(eval_interval=every, seed=seed, **parse_variant(variant))
     env = voxelgym.VoxelVectorEnv([body] * cfg.num_envs, task, action_shift=True)
     trainer = pl.Trainer(env, voxelgym.VoxelVectorEnv([body], task, action_shift=True), cfg)
     trainer.train_to(iterations)
@@ -135,8 +151,10 @@ def job(spec: tuple) -> tuple:
         return spec, json.loads(path.read_text())
     one_thread()
     t0 = time.perf_counter()
-    run = run_ppo_lite if learner == "ppo-lite" else run_sb3
-    curve = run(task, seed, iterations, every)
+    if learner == "sb3":
+        curve = run_sb3(task, seed, iterations, every)
+    else:  # "ppo-lite" or "ppo-lite+<name>=<value>"
+        curve = run_ppo_lite(task, seed, iterations, every, learner.partition("+")[2])
     result = {"curve": curve, "seconds": time.perf_counter() - t0}
     path.write_text(json.dumps(result))
     return spec, result
@@ -151,13 +169,13 @@ def welch(a, b) -> float:
     return float(stats.ttest_ind(a, b, equal_var=False).pvalue)
 
 
-def summarise(results: dict, tasks, iterations: int, out: Path) -> None:
+def summarise(results: dict, tasks, iterations: int, out: Path, learners) -> None:
     print(f"\n{'task':12s} {'learner':9s} {'best (mean ± std)':>20s} {'at C (mean ± std)':>20s}"
           f" {'s/job':>6s}  seeds")  # fmt: skip
     rows = []
     for task in tasks:
         best, last = {}, {}
-        for learner in ("ppo-lite", "sb3"):
+        for learner in learners:
             runs = [r for (lr, t, _), r in results.items() if lr == learner and t == task]
             best[learner] = [max(v for it, v in r["curve"] if it >= 10) for r in runs]
             last[learner] = [dict(map(tuple, r["curve"])).get(iterations, math.nan) for r in runs]
@@ -165,10 +183,12 @@ def summarise(results: dict, tasks, iterations: int, out: Path) -> None:
             print(f"{task:12s} {learner:9s} {np.mean(best[learner]):10.3f} ± "
                   f"{np.std(best[learner], ddof=1):7.3f} {np.nanmean(last[learner]):10.3f} ± "
                   f"{np.nanstd(last[learner], ddof=1):7.3f} {secs:6.0f}  {len(runs)}")  # fmt: skip
-        p_best = welch(best["ppo-lite"], best["sb3"])
-        p_last = welch(last["ppo-lite"], last["sb3"])
-        print(f"{task:12s} Welch p (ppo-lite vs sb3): best {p_best:.3g}, at C {p_last:.3g}")
-        rows.append((task, p_best, p_last))
+        for other in learners[1:]:
+            p_best = welch(best["ppo-lite"], best[other])
+            p_last = welch(last["ppo-lite"], last[other])
+            print(f"{task:12s} Welch p (ppo-lite vs {other}): best {p_best:.3g}, "
+                  f"at C {p_last:.3g}")  # fmt: skip
+            rows.append((task, other, p_best, p_last))
     with open(out / "curves.csv", "w", newline="") as f:
         w = csv.writer(f)
         w.writerow(["learner", "task", "seed", "iteration", "return"])
@@ -182,7 +202,7 @@ def summarise(results: dict, tasks, iterations: int, out: Path) -> None:
 
     fig, axes = plt.subplots(1, len(tasks), figsize=(5.5 * len(tasks), 3.8), squeeze=False)
     for ax, task in zip(axes[0], tasks, strict=True):
-        for learner, color in (("ppo-lite", "C0"), ("sb3", "C1")):
+        for learner, color in zip(learners, ("C0", "C1", "C2", "C3", "C4"), strict=False):
             curves = [dict(map(tuple, r["curve"])) for (lr, t, _), r in results.items()
                       if lr == learner and t == task]  # fmt: skip
             grid = sorted({it for c in curves for it in c if it >= 10})
@@ -205,12 +225,15 @@ def main() -> None:
     ap.add_argument("--iterations", type=int, default=200)
     ap.add_argument("--eval-interval", type=int, default=10)
     ap.add_argument("--workers", type=int, default=os.cpu_count() or 1)
+    ap.add_argument("--variant", action="append", default=[],
+                    help="ppo-lite with one SB3 setting too, e.g. value_loss=sb3")  # fmt: skip
     args = ap.parse_args()
+    learners = ["ppo-lite", "sb3", *(f"ppo-lite+{v}" for v in args.variant)]
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     specs = [(learner, task, seed, args.iterations, args.eval_interval, str(out))
              for seed in range(args.seeds) for task in args.tasks
-             for learner in ("ppo-lite", "sb3")]  # fmt: skip
+             for learner in learners]  # fmt: skip
     results = {}
     t0 = time.perf_counter()
     with mp.get_context("spawn").Pool(args.workers) as pool:
@@ -219,7 +242,7 @@ def main() -> None:
             best = max(v for _, v in result["curve"])
             print(f"[{time.perf_counter() - t0:7.0f}s] {k}/{len(specs)} {spec[0]} {spec[1]} "
                   f"seed {spec[2]}: best {best:.3f}", flush=True)  # fmt: skip
-    summarise(results, args.tasks, args.iterations, out)
+    summarise(results, args.tasks, args.iterations, out, learners)
     print("\nwhere SB3 differs from v1 / ppo-lite:")
     for name, text in SB3_DIFFERENCES.items():
         print(f"- {name}: {text}")

@@ -201,3 +201,55 @@ def test_training_diagnostics_are_recorded_per_iteration_and_member():
     alone.train(5)
     for mine, theirs in zip(t.stats[1], alone.stats[0], strict=True):
         assert mine == pytest.approx(theirs, rel=1e-5, abs=1e-7)
+
+
+def test_sb3_switches_default_to_v1_and_each_changes_training():
+    """The defaults are v1's (a checkpoint written before the switches existed loads); each
+    SB3 setting is deterministic and changes what is learned."""
+    base = trainer()
+    base.train(3)
+    state = base.member_state(0)
+    for name in ("advantage_norm", "time_limit_bootstrap", "actor_head_gain",
+                 "critic_head_gain", "value_loss"):  # fmt: skip
+        del state["config"][name]
+    fresh = trainer()
+    fresh.load_member(0, state)
+    import dataclasses
+
+    variants = {
+        "advantage_norm": "minibatch",
+        "time_limit_bootstrap": True,
+        "actor_head_gain": 0.01,
+        "critic_head_gain": 1.0,
+        "value_loss": "sb3",
+    }
+    for name, value in variants.items():
+        cfg = dataclasses.replace(CFG, **{name: value})
+        a, b = trainer(cfg=cfg), trainer(cfg=cfg)
+        a.train(3)
+        b.train(3)
+        assert all(torch.equal(p, params(b)[n]) for n, p in params(a).items()), name
+        assert any(not torch.equal(p, params(base)[n]) for n, p in params(a).items()), name
+        assert all(torch.isfinite(p).all() for p in a.params.values()), name
+
+
+def test_head_gains_scale_the_initial_heads():
+    import dataclasses
+
+    t = trainer(cfg=dataclasses.replace(CFG, actor_head_gain=0.01, critic_head_gain=1.0))
+    am, co = t.params["am"][0].detach(), t.params["co"][0].detach()  # (in, out) layouts
+    torch.testing.assert_close(am.T @ am, 0.01**2 * torch.eye(am.shape[1]), atol=1e-6, rtol=0)
+    assert float((co**2).sum()) == pytest.approx(1.0, rel=1e-5)
+
+
+def test_the_sb3_value_loss_is_the_clipped_squared_error():
+    torch.manual_seed(0)
+    v, v_old, ret = torch.randn(2, 8), torch.randn(2, 8), torch.randn(2, 8)
+    zeros = torch.zeros(2, 8)
+    _, loss, _ = pl.trainer.ppo_losses(zeros, zeros, zeros, v, v_old, ret, zeros, 0.1, "sb3")
+    v_clip = v_old + (v - v_old).clamp(-0.1, 0.1)
+    torch.testing.assert_close(loss, ((v_clip - ret) ** 2).mean(dim=1))
+    _, loss_v1, _ = pl.trainer.ppo_losses(zeros, zeros, zeros, v, v_old, ret, zeros, 0.1)
+    torch.testing.assert_close(
+        loss_v1, 0.5 * torch.max((v - ret) ** 2, (v_clip - ret) ** 2).mean(dim=1)
+    )

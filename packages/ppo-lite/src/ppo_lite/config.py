@@ -56,6 +56,20 @@ class PPOConfig:
     that a checkpoint says which convention its policy speaks."""
     seed: int = 1
     """Base seed; controller k of a population uses ``seed + k`` unless seeds are given."""
+    # Where Stable-Baselines3's PPO differs from v1; the defaults are v1's. They exist to
+    # measure what each difference does (benchmarks/sb3_comparison.py --variant).
+    advantage_norm: str = "batch"
+    """Advantages normalised over the whole rollout (``batch``, v1) or per minibatch
+    (``minibatch``, SB3)."""
+    time_limit_bootstrap: bool = False
+    """At a time-limit truncation add ``gamma V(s_T)`` to the last reward (SB3) instead of
+    treating the time limit as terminal (v1)."""
+    actor_head_gain: float = 1.0
+    """Orthogonal-init gain of the actor's mean head (v1 1, SB3 0.01)."""
+    critic_head_gain: float = 2**0.5
+    """Orthogonal-init gain of the critic's head (v1 sqrt 2, SB3 1)."""
+    value_loss: str = "v1"
+    """``v1``: ``0.5 max((V - R)^2, (V_clipped - R)^2)``; ``sb3``: ``(V_clipped - R)^2``."""
 
     def __post_init__(self) -> None:
         for name in ("num_envs", "num_steps", "epochs", "minibatches", "hidden", "eval_interval"):
@@ -67,3 +81,9 @@ class PPOConfig:
             raise ValueError("gamma must be in (0, 1] and gae_lambda in [0, 1]")
         if self.lr <= 0 or self.clip <= 0 or self.max_grad_norm <= 0:
             raise ValueError("lr, clip and max_grad_norm must be > 0")
+        if self.advantage_norm not in ("batch", "minibatch"):
+            raise ValueError(
+                f"advantage_norm must be 'batch' or 'minibatch', got {self.advantage_norm!r}"
+            )
+        if self.value_loss not in ("v1", "sb3"):
+            raise ValueError(f"value_loss must be 'v1' or 'sb3', got {self.value_loss!r}")

@@ -39,7 +39,7 @@ samples with ``|r - 1| > clip``); ``explained_variance`` is ``1 - Var(R - V) / V
 rollout's returns R and value predictions V (NaN when Var(R) = 0)."""
 
 
-def ppo_losses(logp, old_logp, adv, value, old_value, ret, entropy, clip: float):
+def ppo_losses(logp, old_logp, adv, value, old_value, ret, entropy, clip: float, form="v1"):
     """Per-controller PPO losses of a minibatch, each averaged over its samples (physics §9.2).
 
     All inputs are ``(K, n)``. Returns ``(action_loss, value_loss, entropy)``, each ``(K,)``:
@@ -49,8 +49,17 @@ def ppo_losses(logp, old_logp, adv, value, old_value, ret, entropy, clip: float)
     ratio = torch.exp(logp - old_logp)
     surr = torch.min(ratio * adv, torch.clamp(ratio, 1 - clip, 1 + clip) * adv)
     v_clip = old_value + (value - old_value).clamp(-clip, clip)
-    value_loss = 0.5 * torch.max((value - ret) ** 2, (v_clip - ret) ** 2).mean(dim=1)
+    if form == "sb3":  # SB3: mean squared error of the clipped prediction alone
+        value_loss = ((v_clip - ret) ** 2).mean(dim=1)
+    else:
+        value_loss = 0.5 * torch.max((value - ret) ** 2, (v_clip - ret) ** 2).mean(dim=1)
     return -surr.mean(dim=1), value_loss, entropy.mean(dim=1)
+
+
+def _with_defaults(saved: dict) -> dict:
+    """A stored config with the fields added since it was written at their defaults (which
+    reproduce the behaviour of the version that wrote it)."""
+    return {**PPOConfig().__dict__, **saved}
 
 
 def _dims(env, attr: str, space_attr: str, k: int, e: int) -> np.ndarray:
@@ -139,7 +148,9 @@ class PopulationTrainer:
             "c2": (H, H),
             "co": (H, 1),
         }
-        gains = {"a1": 2**0.5, "a2": 2**0.5, "am": 1.0, "c1": 2**0.5, "c2": 2**0.5, "co": 2**0.5}
+        c = self.config
+        gains = {"a1": 2**0.5, "a2": 2**0.5, "am": c.actor_head_gain,
+                 "c1": 2**0.5, "c2": 2**0.5, "co": c.critic_head_gain}  # fmt: skip
         p = {n: torch.zeros((K, *s)) for n, s in shapes.items()}
         for k in range(K):
             d, a, g = int(self.obs_dims[k]), int(self.action_dims[k]), self.gens[k]
@@ -260,6 +271,13 @@ class PopulationTrainer:
                 scale = np.sqrt(self.ret_rms.var + 1e-8)[:, None]
                 rew = np.clip(rew / scale, -c.clip_reward, c.clip_reward)
                 self.returns[done] = 0.0
+            if c.time_limit_bootstrap:  # SB3: a truncation bootstraps from V(s_T)
+                cut = np.logical_and(trunc, np.logical_not(term)).reshape(K, E)
+                if cut.any():
+                    with torch.no_grad():
+                        ends = np.array(raw, dtype=np.float64)  # s_T, before the reset
+                        v_end = self._actor_critic(self._normalize(ends))[2]
+                    rew = rew + c.gamma * np.where(cut, v_end.double().numpy(), 0.0)
             self.episodes += done.sum(axis=1)
             raw = np.array(raw, dtype=np.float64)
             if done.any():
@@ -297,7 +315,8 @@ class PopulationTrainer:
 
         obs, act, old_logp, old_v = flat(obs_b), flat(act_b), flat(logp_b), flat(val_b)
         adv, ret = flat(adv), flat(ret)
-        adv = (adv - adv.mean(dim=1, keepdim=True)) / (adv.std(dim=1, keepdim=True) + 1e-5)
+        if c.advantage_norm == "batch":
+            adv = (adv - adv.mean(dim=1, keepdim=True)) / (adv.std(dim=1, keepdim=True) + 1e-5)
         mb = N // c.minibatches
         rows = torch.arange(K)[:, None]
         sums = torch.zeros((len(STAT_NAMES), K), dtype=torch.float64)
@@ -307,15 +326,21 @@ class PopulationTrainer:
                 idx = perm[:, m * mb : (m + 1) * mb]
                 mean, logstd, value = self._actor_critic(obs[rows, idx])
                 logp, ent = self._log_prob_entropy(mean, logstd, act[rows, idx])
+                adv_mb = adv[rows, idx]
+                if c.advantage_norm == "minibatch":
+                    adv_mb = (adv_mb - adv_mb.mean(dim=1, keepdim=True)) / (
+                        adv_mb.std(dim=1, keepdim=True) + 1e-8
+                    )
                 action_loss, value_loss, entropy = ppo_losses(
                     logp,
                     old_logp[rows, idx],
-                    adv[rows, idx],
+                    adv_mb,
                     value,
                     old_v[rows, idx],
                     ret[rows, idx],
                     ent,
                     c.clip,
+                    c.value_loss,
                 )
                 loss = value_loss * c.value_coef + action_loss - entropy * c.entropy_coef
                 with torch.no_grad():
@@ -436,7 +461,7 @@ class PopulationTrainer:
             or state["action_dims"] != self.action_dims.tolist()
         ):
             raise ValueError("checkpoint observation/action sizes do not match these envs")
-        if state["config"] != self.config.__dict__:
+        if _with_defaults(state["config"]) != self.config.__dict__:
             raise ValueError("checkpoint was written with a different PPOConfig")
         with torch.no_grad():
             for n, p in self.params.items():
@@ -496,7 +521,7 @@ class PopulationTrainer:
             raise ValueError(f"member state is for {state['key']!r}, slot {k} is {self.keys[k]!r}")
         if (state["obs_dim"], state["action_dim"]) != (self.obs_dims[k], self.action_dims[k]):
             raise ValueError("member state sizes do not match this slot's env")
-        if state["config"] != self.config.__dict__:
+        if _with_defaults(state["config"]) != self.config.__dict__:
             raise ValueError("member state was written with a different PPOConfig")
         d, a = state["obs_dim"], state["action_dim"]
 
