@@ -7,7 +7,6 @@ import math
 
 import numpy as np
 from numpy.typing import ArrayLike
-from scipy import optimize
 
 from learncurve._fit import CurveFit, FitStatus
 from learncurve._validate import as_curve, as_vector, check_c_star
@@ -87,8 +86,18 @@ def mi_ratio(
 
 
 def _linear_limit(tol: float) -> float:
-    """The x below which ``tanh(x)`` is within ``tol`` (relative) of its tangent ``x``."""
-    return optimize.brentq(lambda x: math.tanh(x) / x - (1.0 - tol), 1e-9, 20.0, xtol=1e-14)
+    """The x below which ``tanh(x)`` is within ``tol`` (relative) of its tangent ``x``
+    (bisection: ``tanh(x) / x`` falls monotonically from 1)."""
+    lo, hi = 1e-9, 20.0
+    for _ in range(200):
+        mid = 0.5 * (lo + hi)
+        if math.tanh(mid) / mid > 1.0 - tol:
+            lo = mid
+        else:
+            hi = mid
+        if hi - lo < 1e-15:
+            break
+    return 0.5 * (lo + hi)
 
 
 def identifiable_alpha_bounds(
