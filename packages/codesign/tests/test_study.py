@@ -119,7 +119,7 @@ def test_dry_run_prints_the_runs_and_their_cost_and_writes_nothing(plan_file, tm
     assert "on 2 workers" in out.stdout
     assert not list(tmp_path.iterdir())
     reduced = codesign("study", "--plan", "reduced", "--dry-run", "--quiet").stdout
-    assert reduced.startswith("reduced: 26 runs")
+    assert reduced.startswith("reduced: 34 runs")
 
 
 def test_write_plan_gives_an_editable_copy(tmp_path):

@@ -87,6 +87,7 @@ def test_same_padding_makes_batched_equal_alone_bit_for_bit():
         for n, p in params(alone).items():
             assert torch.equal(params(together)[n][k : k + 1], p), n
         assert alone.curves[0] == together.curves[k]
+        assert alone.stats[0] == together.stats[k]  # diagnostics too, to the bit
 
 
 @settings(max_examples=25)

@@ -56,6 +56,38 @@ def ppo_losses(logp, old_logp, adv, value, old_value, ret, entropy, clip: float,
     return -surr.mean(dim=1), value_loss, entropy.mean(dim=1)
 
 
+def _row_mean(x: np.ndarray) -> np.ndarray:
+    """Mean of each row in float64, row by row: the same bits whatever the number of rows
+    (a torch reduction over a (K, n) tensor may round differently for another K)."""
+    return np.array([float(np.sum(row)) / row.size for row in np.asarray(x, np.float64)])
+
+
+def _row_var(x: np.ndarray) -> np.ndarray:
+    """Unbiased variance of each row, row by row (see :func:`_row_mean`)."""
+    mean = _row_mean(x)
+    return np.array(
+        [float(np.sum((row - m) ** 2)) / (row.size - 1) for row, m in zip(x, mean, strict=True)]
+    )
+
+
+def _minibatch_stats(logp, old_logp, adv, value, old_value, ret, entropy, c) -> np.ndarray:
+    """One minibatch's policy loss, value loss, entropy, approximate KL and clip fraction per
+    controller, from per-sample terms (elementwise, so batch-independent) averaged per row."""
+    log_ratio = logp - old_logp
+    ratio = torch.exp(log_ratio)
+    surr = torch.min(ratio * adv, torch.clamp(ratio, 1 - c.clip, 1 + c.clip) * adv)
+    v_clip = old_value + (value - old_value).clamp(-c.clip, c.clip)
+    if c.value_loss == "sb3":
+        v_loss = (v_clip - ret) ** 2
+    else:
+        v_loss = 0.5 * torch.max((value - ret) ** 2, (v_clip - ret) ** 2)
+    terms = (-surr, v_loss, entropy, (ratio - 1) - log_ratio, ((ratio - 1).abs() > c.clip))
+    out = np.zeros((len(STAT_NAMES), logp.shape[0]))
+    for i, t in enumerate(terms):
+        out[i] = _row_mean(t.double().numpy())
+    return out
+
+
 def _with_defaults(saved: dict) -> dict:
     """A stored config with the fields added since it was written at their defaults (which
     reproduce the behaviour of the version that wrote it)."""
@@ -304,9 +336,9 @@ class PopulationTrainer:
             for k in np.flatnonzero(due):
                 self.curves[k].append((int(finished[k]), float(scores[k])))
 
-    def _update(self, obs_b, act_b, logp_b, val_b, adv, ret, lr) -> torch.Tensor:
+    def _update(self, obs_b, act_b, logp_b, val_b, adv, ret, lr) -> np.ndarray:
         """The iteration's 4 x 4 minibatch updates; returns the diagnostics of
-        :data:`STAT_NAMES` as a ``(6, K)`` tensor (computed aside, changing nothing)."""
+        :data:`STAT_NAMES` as a ``(6, K)`` array (computed aside, changing nothing)."""
         c, K = self.config, self.K
         N = c.num_steps * self.E
 
@@ -319,7 +351,7 @@ class PopulationTrainer:
             adv = (adv - adv.mean(dim=1, keepdim=True)) / (adv.std(dim=1, keepdim=True) + 1e-5)
         mb = N // c.minibatches
         rows = torch.arange(K)[:, None]
-        sums = torch.zeros((len(STAT_NAMES), K), dtype=torch.float64)
+        sums = np.zeros((len(STAT_NAMES), K))
         for _ in range(c.epochs):
             perm = torch.stack([torch.randperm(N, generator=g) for g in self.gens])
             for m in range(c.minibatches):
@@ -344,22 +376,20 @@ class PopulationTrainer:
                 )
                 loss = value_loss * c.value_coef + action_loss - entropy * c.entropy_coef
                 with torch.no_grad():
-                    log_ratio = logp - old_logp[rows, idx]
-                    ratio = torch.exp(log_ratio)
-                    sums[0] += action_loss.double()
-                    sums[1] += value_loss.double()
-                    sums[2] += entropy.double()
-                    sums[3] += ((ratio - 1) - log_ratio).mean(dim=1).double()
-                    sums[4] += ((ratio - 1).abs() > c.clip).double().mean(dim=1)
+                    sums += _minibatch_stats(
+                        logp, old_logp[rows, idx], adv_mb, value, old_v[rows, idx],
+                        ret[rows, idx], ent, c,
+                    )  # fmt: skip
                 for p in self.params.values():
                     p.grad = None
                 loss.sum().backward()  # controllers' parameters are disjoint slices
                 self._clip_and_step(lr)
         sums[:5] /= c.epochs * c.minibatches
-        ret64, val64 = ret.double(), old_v.double()
-        var_ret = ret64.var(dim=1)
-        explained = 1 - (ret64 - val64).var(dim=1) / var_ret
-        sums[5] = torch.where(var_ret > 0, explained, torch.full_like(explained, math.nan))
+        ret64, val64 = ret.double().numpy(), old_v.double().numpy()
+        var_ret = _row_var(ret64)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            explained = 1 - _row_var(ret64 - val64) / var_ret
+        sums[5] = np.where(var_ret > 0, explained, math.nan)
         return sums
 
     def _clip_and_step(self, lr: np.ndarray) -> None:
