@@ -50,8 +50,23 @@ def survivor_true_mi(run: an.RunData) -> dict[int, float]:
     return out
 
 
-def claims(runs: list[an.RunData]) -> dict:
+def plan_view(run: an.RunData, top: float) -> an.RunData:
+    """The run as the plan re-evaluated it: true potentials of its top ``top`` by final
+    fitness only (extra ``reevaluate --all`` bodies serve the survivor ranking alone)."""
+    from dataclasses import replace
+
+    from codesign.run import choose_bodies
+
+    with RunStore.open(run.folder) as store:
+        chosen = set(choose_bodies(store, top, None))
+    return replace(run, reeval={b: v for b, v in run.reeval.items() if b in chosen})
+
+
+def claims(all_runs: list[an.RunData], top: float) -> dict:
+    """Claims 2 and 3 read every re-evaluated body; the others the plan's top ``top``."""
+    runs = [plan_view(r, top) for r in all_runs]
     groups = an.group_runs(runs)
+    every = an.group_runs(all_runs)
     out: dict = {}
     # 1: weak control under-rates true potential
     out["1"] = {}
@@ -63,7 +78,7 @@ def claims(runs: list[an.RunData]) -> dict:
         out["1"][key[1]] = {"n": n, "true_minus_weak": diff, "p": p}
     # 2: survivor ranking against perfect selection
     out["2"] = {}
-    for key, rs in groups.items():
+    for key, rs in every.items():
         per = [d for r in rs for d in an.survivor_ranks(r)]
         if per:
             out["2"][key[1]] = {
@@ -74,7 +89,7 @@ def claims(runs: list[an.RunData]) -> dict:
             }
     # 3: survivors' MI over generations (run curves up to the budget; strong-control curves)
     out["3"] = {}
-    for key, rs in groups.items():
+    for key, rs in every.items():
         per = [an.mi_per_generation(r) for r in rs]
         gens = sorted({d["generation"] for p in per for d in p})
         mean_run = [float(np.nanmean([d["survivor_mi"] for p in per for d in p
@@ -133,7 +148,7 @@ def claims(runs: list[an.RunData]) -> dict:
             with RunStore.open(r.folder) as store:
                 last = {e["body_id"]: e for e in store.episodes("reeval")}
             for b, e in last.items():
-                if e["episode_return"] > 0:
+                if b in r.reeval and e["episode_return"] > 0:
                     mass = int((r.bodies[b]["grid"] > 0).sum())
                     mi.append(r.mi(b))
                     cow.append(e["energy"] / (mass * e["episode_return"]))
@@ -186,9 +201,11 @@ def main() -> None:
     ap.add_argument("folders", nargs="+")
     ap.add_argument("--json")
     ap.add_argument("--mi-rule", default="robust", choices=["robust", "paper"])
+    ap.add_argument("--top", type=float, default=0.25,
+                    help="the plan's re-evaluated fraction (reduced plan: 0.25)")  # fmt: skip
     args = ap.parse_args()
     runs = [an.load(f, args.mi_rule) for f in expand_studies(args.folders)]
-    c = claims(runs)
+    c = claims(runs, args.top)
     report(c)
     if args.json:
         with open(args.json, "w") as f:
