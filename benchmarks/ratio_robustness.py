@@ -14,9 +14,7 @@ from __future__ import annotations
 
 import argparse
 import csv
-import json
 import math
-import sqlite3
 from pathlib import Path
 
 import numpy as np
@@ -40,26 +38,21 @@ def steps_of(folder: Path) -> list[dict]:
         if cfg.schedule != "adacontrol":
             return []
         curves = store.curves("run")
-    conn = sqlite3.connect(folder / "run.sqlite")
-    steps = conn.execute(
-        "SELECT generation, step, budget, ratio, survivors FROM pseudo_steps ORDER BY 1, 2"
-    ).fetchall()
-    members = {
-        g: [b for (b,) in conn.execute(
-            "SELECT body_id FROM evaluations WHERE generation=? ORDER BY body_id", (g,))]
-        for g in {s[0] for s in steps}
-    }  # fmt: skip
-    conn.close()
+        steps = store.pseudo_steps()
+        members: dict[int, list[int]] = {}
+        for row in store.evaluations():  # ordered by generation, body id
+            members.setdefault(row["generation"], []).append(row["body_id"])
     out = []
-    for generation, step, budget, stored_r, survivors in steps:
+    for st in steps:
+        generation, budget, stored_r = st["generation"], st["budget"], st["ratio"]
         ids = members[generation]
-        surv = [int(x) for x in json.loads(survivors)]
+        surv = [int(x) for x in st["survivors"]]
         prefix = []
         for b in ids:
             pts = [(it, v) for it, v in curves.get(b, []) if it <= budget]
             prefix.append(([p[0] for p in pts], [p[1] for p in pts]))
         out.append(
-            {"run": folder.name, "cfg": cfg, "generation": generation, "step": step,
+            {"run": folder.name, "cfg": cfg, "generation": generation, "step": st["step"],
              "budget": budget, "stored_r": stored_r, "ids": ids, "survivors": surv,
              "curves": prefix}
         )  # fmt: skip
@@ -105,7 +98,7 @@ def analyse(step: dict) -> dict:
         row[f"swing_{rule}"] = leave_one_out_swing(alphas, mask, rule)
     row["stored_r_matches"] = bool(
         math.isclose(row["r_paper"], step["stored_r"], rel_tol=1e-9)
-        or (math.isnan(row["r_paper"]) and step["stored_r"] is None)
+        or (math.isnan(row["r_paper"]) and math.isnan(step["stored_r"]))
     )
     for rule in ("paper", "identified", "robust"):
         row[f"on_{rule}"] = bool(row[f"r_{rule}"] > cfg.r_thr)

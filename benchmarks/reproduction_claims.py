@@ -149,12 +149,17 @@ def claims(all_runs: list[an.RunData], top: float) -> dict:
                 last = {e["body_id"]: e for e in store.episodes("reeval")}
             for b, e in last.items():
                 if b in r.reeval and e["episode_return"] > 0:
-                    mass = int((r.bodies[b]["grid"] > 0).sum())
                     mi.append(r.mi(b))
-                    cow.append(e["energy"] / (mass * e["episode_return"]))
+                    cow.append(an.cow_of(e, r.bodies[b]["grid"]))
         rho, p, n = an.spearman(mi, cow)
         out["9"][key[1]] = {"rho": rho, "p": p, "n": n}
     return out
+
+
+def print_rho(title: str, groups: dict) -> None:
+    print(title)
+    for g, d in groups.items():
+        print(f"   {g:34s} rho {fmt(d['rho'])}  p {fmt(d['p'])}  n {d['n']}")
 
 
 def report(c: dict) -> None:
@@ -171,9 +176,7 @@ def report(c: dict) -> None:
         strong = " ".join(fmt(v) for v in d["survivor_mi_strong_curves"])
         print(f"   {g:34s} run curves [{run}] slope {fmt(d['slope_run_curves'])}; "
               f"strong curves [{strong}] slope {fmt(d['slope_strong_curves'])}")  # fmt: skip
-    print("4. Spearman rho(MI, true potential), re-evaluated bodies")
-    for g, d in c["4"].items():
-        print(f"   {g:34s} rho {fmt(d['rho'])}  p {fmt(d['p'])}  n {d['n']}")
+    print_rho("4. Spearman rho(MI, true potential), re-evaluated bodies", c["4"])
     print("5. best true potential (mean ± std over seeds) and PPO iterations")
     for g, d in c["5"].items():
         print(f"   {g:34s} {fmt(d['best_true_mean'], 4)} ± {fmt(d['best_true_std'], 2)}  "
@@ -191,9 +194,9 @@ def report(c: dict) -> None:
     print("8. convergence iterations of high performers' strong-control curves")
     for g, d in c["8"].items():
         print(f"   {g:34s} {fmt(d['mean'], 4)} ± {fmt(d['std'], 3)} (n={d['n']}, {d['curves']})")
-    print("9. rho(MI, cost of work), strong-control curve and episode of re-evaluated bodies")
-    for g, d in c["9"].items():
-        print(f"   {g:34s} rho {fmt(d['rho'])}  p {fmt(d['p'])}  n {d['n']}")
+    print_rho(
+        "9. rho(MI, cost of work), strong-control curve and episode of re-evaluated bodies", c["9"]
+    )
 
 
 def main() -> None:

@@ -274,8 +274,8 @@ def high_performers(runs: Sequence[RunData], top: float = 0.05) -> tuple[list, s
     use_true = any(r.reeval for r in runs)
     scored = []
     for r in runs:
-        for b in r.reeval if use_true else r.final:
-            v = r.true_potential(b) if use_true else r.final[b]["fitness"]
+        for b in r.bodies:
+            v = r.true_potential(b) if use_true else r.final.get(b, {}).get("fitness", math.nan)
             if math.isfinite(v):
                 scored.append((v, r, b))
     scored.sort(key=lambda t: -t[0])
@@ -322,26 +322,24 @@ def high_performer_diversity(runs: Sequence[RunData], top: float = 0.05) -> dict
     """The top ``top`` fraction of all bodies of all ``runs`` by true potential (fitness when
     no body has one), then per (task, schedule) group the diversity (mean pairwise edit
     distance) of its bodies among them, and its average PPO iterations per evaluation."""
-    scored = []
-    use_true = any(r.reeval for r in runs)
-    for r in runs:
-        for b in r.bodies:
-            v = r.true_potential(b) if use_true else r.final.get(b, {}).get("fitness", math.nan)
-            if math.isfinite(v):
-                scored.append((v, r.group, r.bodies[b]["grid"]))
-    n = max(1, math.ceil(top * len(scored))) if scored else 0
-    scored.sort(key=lambda t: -t[0])
-    chosen = scored[:n]
+    chosen, measure = high_performers(runs, top)
     out = {}
     for key, group in group_runs(runs).items():
-        grids = [g for _, k, g in chosen if k == key]
+        grids = [r.bodies[b]["grid"] for r, b in chosen if r.group == key]
         per_eval = [iterations_per_evaluation(r) for r in group]
         out[key] = {
             "bodies": len(grids),
             "diversity": me.diversity(grids) if len(grids) >= 2 else math.nan,
             "iterations_per_evaluation": float(np.mean(per_eval)),
         }
-    return {"measure": "true potential" if use_true else "fitness", "groups": out}
+    return {"measure": measure, "groups": out}
+
+
+def cow_of(episode: dict, grid: np.ndarray) -> float:
+    """Cost of work of one episode: actuation energy / (voxel count x return), NaN unless the
+    return is positive (paper Eq. 2; every voxel has the same mass)."""
+    ret = episode["episode_return"]
+    return episode["energy"] / (int((grid > 0).sum()) * ret) if ret > 0 else math.nan
 
 
 def cost_of_work(run: RunData) -> list[dict]:
@@ -354,13 +352,10 @@ def cost_of_work(run: RunData) -> list[dict]:
     out = []
     for b, e in sorted(last.items()):
         grid = run.bodies[b]["grid"]
-        ret = e["episode_return"]
-        mass = int((grid > 0).sum())
-        cow = e["energy"] / (mass * ret) if ret > 0 else math.nan
         out.append(
             {
                 "body_id": b,
-                "cow": cow,
+                "cow": cow_of(e, grid),
                 "mi": run.mi(b),
                 "empty": int((grid == 0).sum()),
                 "soft": int((grid == 2).sum()),
