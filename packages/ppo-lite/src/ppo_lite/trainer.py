@@ -39,6 +39,31 @@ samples with ``|r - 1| > clip``); ``explained_variance`` is ``1 - Var(R - V) / V
 rollout's returns R and value predictions V (NaN when Var(R) = 0)."""
 
 
+def ppo_terms(logp, old_logp, adv, value, old_value, ret, clip: float, form="v1") -> dict:
+    """Per-sample ``(K, n)`` terms of a minibatch's PPO loss (physics §9.2): ``log_ratio``,
+    ``ratio``, the clipped surrogate ``surr = min(r A, clip(r, 1 +- clip) A)`` and the value
+    error ``v_err`` (v1: ``max((V - R)^2, (V_clipped - R)^2)``, without its 0.5; SB3:
+    ``(V_clipped - R)^2``)."""
+    log_ratio = logp - old_logp
+    ratio = torch.exp(log_ratio)
+    surr = torch.min(ratio * adv, torch.clamp(ratio, 1 - clip, 1 + clip) * adv)
+    v_clip = old_value + (value - old_value).clamp(-clip, clip)
+    if form == "sb3":  # SB3: squared error of the clipped prediction alone
+        v_err = (v_clip - ret) ** 2
+    else:
+        v_err = torch.max((value - ret) ** 2, (v_clip - ret) ** 2)
+    return {"log_ratio": log_ratio, "ratio": ratio, "surr": surr, "v_err": v_err}
+
+
+def losses_of(terms: dict, entropy, form: str = "v1"):
+    """``(action_loss, value_loss, entropy)``, each ``(K,)``: the means over samples of
+    :func:`ppo_terms` (v1 halves the value loss)."""
+    value_loss = terms["v_err"].mean(dim=1)
+    if form != "sb3":
+        value_loss = 0.5 * value_loss
+    return -terms["surr"].mean(dim=1), value_loss, entropy.mean(dim=1)
+
+
 def ppo_losses(logp, old_logp, adv, value, old_value, ret, entropy, clip: float, form="v1"):
     """Per-controller PPO losses of a minibatch, each averaged over its samples (physics §9.2).
 
@@ -46,14 +71,8 @@ def ppo_losses(logp, old_logp, adv, value, old_value, ret, entropy, clip: float,
     the clipped surrogate ``-mean(min(r A, clip(r, 1 +- clip) A))``, the clipped value loss
     ``0.5 mean(max((V - R)^2, (V_old + clip(V - V_old, +-clip) - R)^2))`` and the mean entropy.
     """
-    ratio = torch.exp(logp - old_logp)
-    surr = torch.min(ratio * adv, torch.clamp(ratio, 1 - clip, 1 + clip) * adv)
-    v_clip = old_value + (value - old_value).clamp(-clip, clip)
-    if form == "sb3":  # SB3: mean squared error of the clipped prediction alone
-        value_loss = ((v_clip - ret) ** 2).mean(dim=1)
-    else:
-        value_loss = 0.5 * torch.max((value - ret) ** 2, (v_clip - ret) ** 2).mean(dim=1)
-    return -surr.mean(dim=1), value_loss, entropy.mean(dim=1)
+    return losses_of(ppo_terms(logp, old_logp, adv, value, old_value, ret, clip, form), entropy,
+                     form)  # fmt: skip
 
 
 def _row_mean(x: np.ndarray) -> np.ndarray:
@@ -70,21 +89,17 @@ def _row_var(x: np.ndarray) -> np.ndarray:
     )
 
 
-def _minibatch_stats(logp, old_logp, adv, value, old_value, ret, entropy, c) -> np.ndarray:
+def _minibatch_stats(terms: dict, entropy, c) -> np.ndarray:
     """One minibatch's policy loss, value loss, entropy, approximate KL and clip fraction per
-    controller, from per-sample terms (elementwise, so batch-independent) averaged per row."""
-    log_ratio = logp - old_logp
-    ratio = torch.exp(log_ratio)
-    surr = torch.min(ratio * adv, torch.clamp(ratio, 1 - c.clip, 1 + c.clip) * adv)
-    v_clip = old_value + (value - old_value).clamp(-c.clip, c.clip)
-    if c.value_loss == "sb3":
-        v_loss = (v_clip - ret) ** 2
-    else:
-        v_loss = 0.5 * torch.max((value - ret) ** 2, (v_clip - ret) ** 2)
-    terms = (-surr, v_loss, entropy, (ratio - 1) - log_ratio, ((ratio - 1).abs() > c.clip))
-    out = np.zeros((len(STAT_NAMES), logp.shape[0]))
-    for i, t in enumerate(terms):
-        out[i] = _row_mean(t.double().numpy())
+    controller, from the per-sample :func:`ppo_terms` (elementwise, so batch-independent)
+    averaged per row."""
+    ratio = terms["ratio"]
+    v_loss = terms["v_err"] if c.value_loss == "sb3" else 0.5 * terms["v_err"]
+    rows = (-terms["surr"], v_loss, entropy, (ratio - 1) - terms["log_ratio"],
+            ((ratio - 1).abs() > c.clip))  # fmt: skip
+    out = np.zeros((len(STAT_NAMES), ratio.shape[0]))
+    for i, t in enumerate(rows):
+        out[i] = _row_mean(t.detach().double().numpy())
     return out
 
 
@@ -363,23 +378,12 @@ class PopulationTrainer:
                     adv_mb = (adv_mb - adv_mb.mean(dim=1, keepdim=True)) / (
                         adv_mb.std(dim=1, keepdim=True) + 1e-8
                     )
-                action_loss, value_loss, entropy = ppo_losses(
-                    logp,
-                    old_logp[rows, idx],
-                    adv_mb,
-                    value,
-                    old_v[rows, idx],
-                    ret[rows, idx],
-                    ent,
-                    c.clip,
-                    c.value_loss,
-                )
+                terms = ppo_terms(logp, old_logp[rows, idx], adv_mb, value, old_v[rows, idx],
+                                  ret[rows, idx], c.clip, c.value_loss)  # fmt: skip
+                action_loss, value_loss, entropy = losses_of(terms, ent, c.value_loss)
                 loss = value_loss * c.value_coef + action_loss - entropy * c.entropy_coef
                 with torch.no_grad():
-                    sums += _minibatch_stats(
-                        logp, old_logp[rows, idx], adv_mb, value, old_v[rows, idx],
-                        ret[rows, idx], ent, c,
-                    )  # fmt: skip
+                    sums += _minibatch_stats(terms, ent, c)
                 for p in self.params.values():
                     p.grad = None
                 loss.sum().backward()  # controllers' parameters are disjoint slices
