@@ -17,7 +17,7 @@ Modes:
 The rule it serves (docs/design.md): an exact shortcut stays only if it pays at least 3 % on
 the one-world or the 100-world figure of some task, as the median of alternating runs.
 
-Run: python benchmarks/ab_engine.py --base HEAD~1 [--rounds 5] [--mode sim|ppo]
+Run: python benchmarks/ab_engine.py --base HEAD~1 [--this REV] [--rounds 9] [--mode sim|ppo]
          [--tasks Carrier-v0 ...] [--worlds 1 100] [--chunk 3000]
 """
 
@@ -122,6 +122,11 @@ def ppo_rate(tree: Path, iterations: int) -> float:
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--base", default="HEAD", help="the commit to compare with")
+    parser.add_argument(
+        "--this",
+        default=None,
+        help="a commit instead of this checkout (edits then cannot leak in)",
+    )
     parser.add_argument("--rounds", type=int, default=9)
     parser.add_argument("--mode", choices=("sim", "ppo"), default="sim")
     parser.add_argument("--tasks", nargs="+", default=list(TASKS), choices=TASKS)
@@ -132,7 +137,7 @@ def main() -> None:
     parser.add_argument("--iterations", type=int, default=3, help="PPO iterations (ppo)")
     args = parser.parse_args()
 
-    trees = {"base": worktree(args.base), "this": ROOT}
+    trees = {"base": worktree(args.base), "this": worktree(args.this) if args.this else ROOT}
     print("starting both sides (a cold numba cache compiles first, about a minute)", flush=True)
     if args.mode == "sim":
         cases = [[task, n] for task in args.tasks for n in args.worlds]
@@ -159,7 +164,11 @@ def main() -> None:
             for side in sides.values():
                 side.close()
         print(f"round {r + 1}/{args.rounds} done", flush=True)
-    print(f"\nmedian of {args.rounds} alternating rounds (higher is faster); base = {args.base}")
+    this = args.this or "this checkout"
+    print(
+        f"\nmedian of {args.rounds} alternating rounds (higher is faster); "
+        f"base {args.base}, this: {this}"
+    )
     print(f"{'case':<34}{'base':>11}{'this':>11}{'this/base':>10}  median ratio, quartiles")
     for case in names:
         base, this = runs["base"][case], runs["this"][case]

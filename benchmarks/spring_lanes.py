@@ -1,7 +1,7 @@
 """The spring-force loop, scalar vs lanes of worlds (docs/benchmarks.md: "Lanes of worlds").
 
 Times one RK4 force pass over the active springs of a task world three ways, in nanoseconds
-per spring and world: the engine's scalar loop (``_spring_forces``, one world; one Python
+per spring and world: the engine's scalar loop (``_dynamics.spring_forces``, one world; one Python
 call per pass, which weighs on small worlds), and the same arithmetic over L
 worlds of identical topology with the world index innermost (x and y in separate (P, L)
 arrays, lanes unrolled), compiled with LLVM's SLP vectoriser off (numba's default) and on
@@ -23,7 +23,7 @@ import math, sys, timeit
 import numba
 import numpy as np
 import voxelsim as vs
-from voxelsim._kernels import _spring_forces
+from voxelsim._dynamics import Springs, spring_forces
 
 BODY = np.array(
     [[3, 3, 0, 0, 1], [0, 3, 0, 1, 2], [4, 1, 0, 3, 2], [0, 4, 4, 3, 4], [0, 3, 4, 2, 1]]
@@ -73,12 +73,12 @@ def stage_of(w):  # the engine's RK4 scratch of world w: stage x in columns 0-1,
 
 for w in range(L):
     S = stage_of(w)
-    _spring_forces((sa, sb, sk, np.ascontiguousarray(rest[:, w])), S)
+    spring_forces(Springs(sa, sb, sk, np.ascontiguousarray(rest[:, w])), S)
     assert np.array_equal(S[:, 4], FX[:, w]) and np.array_equal(S[:, 5], FY[:, w]), w
 S0, r0 = stage_of(0), np.ascontiguousarray(rest[:, 0])
 reps = 5000
-sp0 = (sa, sb, sk, r0)
-t_scalar = min(timeit.repeat(lambda: _spring_forces(sp0, S0), number=reps, repeat=5))
+sp0 = Springs(sa, sb, sk, r0)
+t_scalar = min(timeit.repeat(lambda: spring_forces(sp0, S0), number=reps, repeat=5))
 t_lanes = min(timeit.repeat(lambda: lanes(sa, sb, sk, rest, X, Y, FX, FY), number=reps, repeat=5))
 packed = "vsqrtpd" in lanes.inspect_asm(lanes.signatures[0])
 print(f"{t_scalar / reps / n * 1e9:.2f} {t_lanes / reps / n / L * 1e9:.2f} {packed}")

@@ -13,8 +13,8 @@ from codesign.cli import main
 COMPILE_ONE_KERNEL = """
 from codesign import engine
 before = engine.cached_kernels()
-from voxelsim._kernels import _seg_gap  # one small cached kernel: compiled and stored
-_seg_gap(0.0, 0.0, 1.0, 1.0, 0.0, 1.0, 0.0, 1.0)
+from voxelsim._geometry import seg_gap  # one small cached kernel: compiled and stored
+seg_gap(0.0, 0.0, 1.0, 1.0, 0.0, 1.0, 0.0, 1.0)
 print(engine.cache_dir(), before, engine.cached_kernels())
 """
 
@@ -30,7 +30,7 @@ def test_the_cache_folder_is_where_numba_stores_the_kernels(tmp_path):
     folder, before, after = out.stdout.split()
     assert Path(folder).parent == tmp_path
     assert (int(before), int(after)) == (0, 1)
-    assert [p.name.split("-")[0] for p in Path(folder).glob("*.nbi")] == ["_kernels._seg_gap"]
+    assert [p.name.split("-")[0] for p in Path(folder).glob("*.nbi")] == ["_geometry.seg_gap"]
 
 
 def test_doctor_reports_versions_caches_and_cores():

@@ -1,5 +1,5 @@
 """Tests that let the kernels skip work: contact-free certificates of listed pairs
-(the clearances of voxelsim._kernels: _box_clearance, _c_clearance, _sides_clearance) and the
+(the clearances of voxelsim._certificates: box_clearance, c_clearance, sides_clearance) and the
 projection's sure-inside lengths.
 
 A certificate lets the narrow phase skip a pair while no point has moved more than the
@@ -16,16 +16,10 @@ from hypothesis import strategies as st
 from strategies import random_body, seeds
 
 import voxelsim as vs
-from voxelsim._kernels import (
-    _SIDES_AT,
-    _box_clearance,
-    _inside,
-    _intersects,
-    _listed_pairs,
-    _sides_clearance,
-    _stays_outside,
-)
-from voxelsim._pack import CERT_C, _sure_inside
+from voxelsim._broad import OpenCorners, listed_pairs
+from voxelsim._certificates import CERT_C, box_clearance, sides_clearance, stays_outside
+from voxelsim._geometry import SIDES_AT, inside, intersects
+from voxelsim._pack import _sure_inside
 
 coord = st.floats(-0.3, 0.3, allow_nan=False)
 
@@ -47,12 +41,12 @@ VERTICES = np.array(np.meshgrid(*[[-1.0, 1.0]] * 6)).reshape(6, -1).T  # moves o
 def test_a_certified_corner_stays_outside_under_every_allowed_motion(corners, point, D, seed):
     """c = cross(BR - p, TL - p) is multilinear in the six coordinates of p, TL and BR, so it
     keeps its sign over the whole box of moves iff it does at the box's 64 vertices; there
-    the perturbed point must also fail _inside (with TR and BL moved at random)."""
+    the perturbed point must also fail inside (with TR and BL moved at random)."""
     quad = np.array(corners) + np.array([[0, 0.1], [0.1, 0.1], [0, 0], [0.1, 0]])  # TL TR BL BR
     p = np.array(point)
     x0, x1, y0, y1 = _box(quad)
     (tlx, tly), (brx, bry) = quad[0], quad[3]
-    if not _stays_outside(p[0], p[1], tlx, tly, brx, bry, x0, x1, y0, y1, D):
+    if not stays_outside(p[0], p[1], tlx, tly, brx, bry, x0, x1, y0, y1, D):
         return
     rng = np.random.default_rng(seed)
     signs = set()
@@ -61,7 +55,7 @@ def test_a_certified_corner_stays_outside_under_every_allowed_motion(corners, po
         pp = p + v[:2]
         u, w = q[3] - pp, q[0] - pp
         signs.add(np.sign(u[0] * w[1] - u[1] * w[0]))
-        assert not _inside(pp[0], pp[1], *q[0], *q[1], *q[2], *q[3], *_box(q))
+        assert not inside(pp[0], pp[1], *q[0], *q[1], *q[2], *q[3], *_box(q))
     assert len(signs) == 1
     assert 0.0 not in signs
 
@@ -78,17 +72,17 @@ SIDES = np.array([[0, 1], [1, 3], [2, 3], [0, 2]])  # top, right, bottom, left (
     seed=st.integers(0, 2**32 - 1),
 )
 def test_an_open_corner_whose_sides_stay_clear_never_meets_a_side(main, ref, corner, D, seed):
-    """An open corner (one that may pass _inside through c == 0) is dropped from a certificate
+    """An open corner (one that may pass inside through c == 0) is dropped from a certificate
     when both its cell's sides at it clear the other cell's box by 2D + SIDE_SLACK
-    (``_sides_clearance`` >= D): under every allowed motion, neither may then intersect a side
+    (``sides_clearance`` >= D): under every allowed motion, neither may then intersect a side
     of the other cell, so a passing corner test finds no side to push against."""
     unit = np.array([[0, 0.1], [0.1, 0.1], [0, 0], [0.1, 0]])
     qm, qr = np.array(main) * 0.5 + unit, np.array(ref) + unit
     x0, x1, y0, y1 = _box(qr)
     ends = np.zeros((1, 4, 2), dtype=np.int64)
     ends[0] = SIDES
-    sides = [SIDES[s] for s in _SIDES_AT[corner]]
-    if _sides_clearance(qm, ends, 0, corner, x0, x1, y0, y1) < D:
+    sides = [SIDES[s] for s in SIDES_AT[corner]]
+    if sides_clearance(qm, ends, 0, corner, x0, x1, y0, y1) < D:
         return
     rng = np.random.default_rng(seed)
     for trial in range(40):
@@ -98,16 +92,16 @@ def test_an_open_corner_whose_sides_stay_clear_never_meets_a_side(main, ref, cor
             pos = np.clip(pos, np.vstack([qm, qr]) - D, np.vstack([qm, qr]) + D)
         for a, b in sides:
             for qa, qb in SIDES + 4:
-                assert not _intersects(pos, a, b, qa, qb)
+                assert not intersects(pos, a, b, qa, qb)
 
 
 def test_collinear_corner_is_never_certified():
-    """c == 0 passes _inside's first test outside the box (EvoGym's quirk): no certificate."""
+    """c == 0 passes inside's first test outside the box (EvoGym's quirk): no certificate."""
     quad = np.array([[0.1, 0.1], [0.2, 0.1], [0.1, 0.0], [0.2, 0.0]])  # TL TR BL BR
     p = (0.0, 0.2)  # on the line through TL and BR, up-left of the cell
     x0, x1, y0, y1 = _box(quad)
-    assert _inside(*p, *quad[0], *quad[1], *quad[2], *quad[3], x0, x1, y0, y1)
-    assert not _stays_outside(*p, *quad[0], *quad[3], x0, x1, y0, y1, 1e-6)
+    assert inside(*p, *quad[0], *quad[1], *quad[2], *quad[3], x0, x1, y0, y1)
+    assert not stays_outside(*p, *quad[0], *quad[3], x0, x1, y0, y1, 1e-6)
 
 
 @settings(max_examples=300)
@@ -119,14 +113,14 @@ def test_collinear_corner_is_never_certified():
     seed=st.integers(0, 2**32 - 1),
 )
 def test_an_open_corner_can_only_pass_through_c_zero(corners, t, off, D, seed):
-    """A corner clear of the box but with a small ``_c_clearance`` (near the line through TL
+    """A corner clear of the box but with a small ``c_clearance`` (near the line through TL
     and BR: the far corner of a diagonal neighbour) is certified with an exact ``c == 0``
-    check left open: under every allowed motion, ``_inside`` must equal that check."""
+    check left open: under every allowed motion, ``inside`` must equal that check."""
     quad = np.array(corners) + np.array([[0, 0.1], [0.1, 0.1], [0, 0], [0.1, 0]])  # TL TR BL BR
     tl, br = quad[0], quad[3]
     p = tl + t * (br - tl) + np.array([off, -off])  # on or near the diagonal's line
     x0, x1, y0, y1 = _box(quad)
-    if _box_clearance(p[0], p[1], x0, x1, y0, y1) < D:
+    if box_clearance(p[0], p[1], x0, x1, y0, y1) < D:
         return
     rng = np.random.default_rng(seed)
     for v in [*(VERTICES * D), *rng.uniform(-D, D, (20, 6))]:
@@ -134,11 +128,11 @@ def test_an_open_corner_can_only_pass_through_c_zero(corners, t, off, D, seed):
         pp = p + v[:2]
         (tlx, tly), (brx, bry) = q[0] - pp, q[3] - pp
         c_zero = brx * tly - bry * tlx == 0.0
-        assert _inside(pp[0], pp[1], *q[0], *q[1], *q[2], *q[3], *_box(q)) == c_zero
+        assert inside(pp[0], pp[1], *q[0], *q[1], *q[2], *q[3], *_box(q)) == c_zero
 
 
 def test_a_collinear_open_corner_sends_its_pair_to_the_narrow_phase():
-    """The collector checks a certificate's open corners with ``_inside``'s own arithmetic:
+    """The collector checks a certificate's open corners with ``inside``'s own arithmetic:
     off the line the pair is skipped, exactly on it the pair loses its certificate and goes to
     the narrow phase."""
     pos = np.array([[0.1, 0.1], [0.2, 0.0], [0.0, 0.2], [0.0, 0.25]])  # TL, BR, on, off the line
@@ -149,9 +143,8 @@ def test_a_collinear_open_corner_sends_its_pair_to_the_narrow_phase():
     cert, cert_nc = np.array([0.5, 0.5]), np.array([1, 1])
     cert_q = np.array([-1.0, -1.0])  # an open corner: never passed over unseen
     buf = np.zeros((4, 3), dtype=np.int64)
-    n, count, resume = _listed_pairs(
-        boxes, buf, 0, pairs, pair_count, cert, 0.25, 0, 2, (pos, cert_c, cert_nc, cert_q)
-    )
+    corners = OpenCorners(pos, cert_c, cert_nc, cert_q)
+    n, count, resume = listed_pairs(boxes, buf, 0, pairs, pair_count, cert, 0.25, 0, 2, corners)
     assert (n, count, resume) == (1, 0, -1)
     assert buf[0].tolist() == [0, 1, 1]
     assert cert.tolist() == [0.5, -1.0]
@@ -167,8 +160,8 @@ def test_a_certificate_ends_when_the_motion_bound_passes_it():
     buf = np.zeros((4, 3), dtype=np.int64)
     for bound, collected in [(0.3, [1]), (0.2, []), (0.5, [0, 1])]:
         cert = np.array([0.4, 0.2])
-        pc = (pos, cert_c, cert_nc, cert.copy())
-        n, _, _ = _listed_pairs(boxes, buf, 0, pairs, pair_count, cert, bound, 0, 2, pc)
+        pc = OpenCorners(pos, cert_c, cert_nc, cert.copy())
+        n, _, _ = listed_pairs(boxes, buf, 0, pairs, pair_count, cert, bound, 0, 2, pc)
         assert buf[:n, 2].tolist() == collected
 
 
@@ -197,23 +190,23 @@ def test_passing_over_quiet_entries_four_at_a_time_changes_nothing(data, size, b
     runs = []
     for cert_q in (quiet, np.full(size, -1.0)):
         buf, c, got, lo = np.zeros((cap, 3), dtype=np.int64), cert.copy(), [], 0
-        pc = (pos, cert_c, cert_nc, cert_q)
-        while lo >= 0:  # resume after each full buffer, as _contacts does
-            n, count, lo = _listed_pairs(boxes, buf, 0, pairs, pair_count, c, bound, lo, size, pc)
+        pc = OpenCorners(pos, cert_c, cert_nc, cert_q)
+        while lo >= 0:  # resume after each full buffer, as _kernels._contacts does
+            n, count, lo = listed_pairs(boxes, buf, 0, pairs, pair_count, c, bound, lo, size, pc)
             got.append((buf[:n].tolist(), count, lo))
         runs.append(got)
     assert runs[0] == runs[1]
 
 
 def _bound(state) -> np.ndarray:
-    """Each world's motion bound now (voxelsim._kernels._contacts)."""
+    """Each world's motion bound now (voxelsim._certificates.epoch_terms)."""
     return state.cert_bound + state.cert_moved
 
 
 @settings(max_examples=3)
 @given(seed=seeds)
 def test_the_motion_bound_never_falls_short_of_the_motion(seed):
-    """Certificates rest on the motion bound of ``_new_epoch``: between any two env steps of
+    """Certificates rest on the motion bound of ``new_epoch``: between any two env steps of
     one bound's run (no list rebuild between), no point moves more in either coordinate than
     ``bound(t) - bound(tc) + 2 moved(tc)``; with margin 0 every substep is an epoch, the
     tightest case for the rounding slack."""
@@ -244,7 +237,7 @@ def test_certificate_margin_never_changes_a_result(seed, margin):
     """Any margin is exact (0 makes nearly every epoch one substep long): trajectories equal
     the default margin's bit for bit, and certificates are in use, among them ones of
     diagonal neighbours, whose far corners lie on the line c == 0 and are left out because
-    their sides stay clear (``_sides_clearance``)."""
+    their sides stay clear (``sides_clearance``)."""
     worlds = [vs.worlds.TASK_WORLDS[t](random_body(seed)) for t in sorted(vs.worlds.TASK_WORLDS)]
     normal, other = vs.Simulator(worlds), vs.Simulator(worlds)
     other._state.cert_margin[:] = margin

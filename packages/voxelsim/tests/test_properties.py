@@ -8,7 +8,7 @@ from strategies import actions, random_body, seeds
 
 import voxelsim as vs
 from voxelsim import constants as K
-from voxelsim._kernels import PAIR_MARGIN, SWEEP_MIN, _build_pairs
+from voxelsim._broad import PAIR_MARGIN, SWEEP_MIN, build_pairs
 
 TASKS = sorted(vs.worlds.TASK_WORLDS)
 
@@ -272,7 +272,7 @@ def test_swept_list_rebuild_lists_exactly_the_pairs_of_the_definition(seed, spre
         if nan:
             boxes[rng.integers(boxes.shape[0]), rng.integers(2)] = np.nan
         for w in range(sim.n_worlds):
-            _build_pairs(topo, st_, w)
+            build_pairs(topo, st_, w)
             base = int(topo.w_pcap[w])
             listed = [
                 tuple(int(v) for v in p) for p in st_.pairs[base : base + st_.pair_seg[w, -1]]

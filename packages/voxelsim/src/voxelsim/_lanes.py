@@ -4,7 +4,7 @@ the world index innermost.
 The four envs of a body share points, springs and stiffnesses, so their stage state can sit
 side by side (``NL`` = 4 doubles, one AVX register) and every spring's square root and
 division is one packed instruction for all four worlds. Each lane's arithmetic is the
-operation-for-operation arithmetic of ``_kernels._rk4`` and ``_kernels._project`` (IEEE
+operation-for-operation arithmetic of ``_dynamics.rk4`` and ``_dynamics.project`` (IEEE
 packed operations round like scalar ones), so a world's numbers do not depend on whether it
 was stepped in a lane group.
 
@@ -18,11 +18,13 @@ apart, which it needs to pack the four lanes (its SLP vectoriser; see ``_jit.slp
 from __future__ import annotations
 
 import math
+from typing import NamedTuple
 
 import numpy as np
 
 from voxelsim import constants as K
 from voxelsim._jit import jit
+from voxelsim._laws import length_correction, relaxed_rest, spring_scale
 
 NL = 4  # lanes (worlds) per group
 NCOL = 18
@@ -32,6 +34,27 @@ NC = NCOL * NL  # floats per row
 XS, VS, F, IX, IV, X0, V0, C, PL = 0, 2, 4, 6, 8, 10, 12, 14, 16
 
 
+class LaneSprings(NamedTuple):
+    """A group's active springs with lane rows as ends (``Topology.aspr_la`` / ``aspr_lb``)."""
+
+    a: np.ndarray
+    b: np.ndarray
+    k: np.ndarray
+
+
+class LaneProjection(NamedTuple):
+    """Projection pass A's springs and pass B's rigid sides of a group, ends as lane rows."""
+
+    a: np.ndarray
+    b: np.ndarray
+    L0: np.ndarray
+    sure: np.ndarray  # (n, 2) squared lengths surely within bounds (_pack._sure_inside)
+    rigid_a: np.ndarray
+    rigid_b: np.ndarray
+    rigid_L0: np.ndarray
+    rigid_sure: np.ndarray
+
+
 @jit
 def _ix(row, col, lane):
     """Flat index of ``(row, col, lane)`` (unsigned: no negative-index wraparound)."""
@@ -39,7 +62,9 @@ def _ix(row, col, lane):
 
 
 @jit
-def lanes_begin(LS, LR, LG, src, d0, dyn_pts, n_dyn, rest, goal, aspr, w_aspr, xtra, w_xtra, pv):
+def lanes_begin(
+    LS, LR, LG, src, d0, dyn_pts, n_dyn, rest, goal, aspr, w_aspr, xtra, w_xtra, pos, vel
+):
     """Start an env step: velocities, rest and goal lengths of each lane's world, and the
     positions of its fixed spring ends.
 
@@ -47,7 +72,6 @@ def lanes_begin(LS, LR, LG, src, d0, dyn_pts, n_dyn, rest, goal, aspr, w_aspr, x
     and never stored). Within a step the velocities live in the lanes (nothing else reads
     them before the step ends); they and the rest lengths go back with :func:`lanes_store`.
     """
-    pos, vel = pv
     for lane in range(NL):
         for j in range(n_dyn):
             q = np.uint64(dyn_pts[d0[lane] + j])
@@ -79,14 +103,15 @@ def lanes_store(LS, LR, rest, s0, s1, vel, dyn_pts, d0, n_dyn, lane):
 
 
 @jit
-def _springs(sa, sb, sk, LR, LG, LS, relax):
+def _springs(springs, LR, LG, LS, relax):
     """Spring forces of physics §3.2 for four lanes; stage 1 (``relax``) relaxes the rest
-    lengths first, with the same square root (as ``_kernels._relax_spring_forces``), and reads
+    lengths first, with the same square root (as ``_dynamics.relax_spring_forces``), and reads
     the positions from X0 (stage 1's positions: XS is not written for it).
 
     All loads of a spring come before its stores, so the four lanes pack into vectors.
     """
     xs = X0 if relax else XS
+    sa, sb, sk = springs.a, springs.b, springs.k
     for i in range(sa.shape[0]):
         a, b, k = sa[i], sb[i], sk[i]
         dx0 = LS[_ix(a, xs, 0)] - LS[_ix(b, xs, 0)]
@@ -103,17 +128,17 @@ def _springs(sa, sb, sk, LR, LG, LS, relax):
         d3 = math.sqrt(dx3 * dx3 + dy3 * dy3)
         r = np.uint64(i * NL)
         if relax:
-            r0 = d0 + K.RELAX * (LG[r] - d0)
-            r1 = d1 + K.RELAX * (LG[r + 1] - d1)
-            r2 = d2 + K.RELAX * (LG[r + 2] - d2)
-            r3 = d3 + K.RELAX * (LG[r + 3] - d3)
+            r0 = relaxed_rest(d0, LG[r])
+            r1 = relaxed_rest(d1, LG[r + 1])
+            r2 = relaxed_rest(d2, LG[r + 2])
+            r3 = relaxed_rest(d3, LG[r + 3])
             LR[r], LR[r + 1], LR[r + 2], LR[r + 3] = r0, r1, r2, r3
         else:
             r0, r1, r2, r3 = LR[r], LR[r + 1], LR[r + 2], LR[r + 3]
-        f0 = (d0 - r0) * k / d0
-        f1 = (d1 - r1) * k / d1
-        f2 = (d2 - r2) * k / d2
-        f3 = (d3 - r3) * k / d3
+        f0 = spring_scale(d0, r0, k)
+        f1 = spring_scale(d1, r1, k)
+        f2 = spring_scale(d2, r2, k)
+        f3 = spring_scale(d3, r3, k)
         LS[_ix(a, F, 0)] -= f0 * dx0
         LS[_ix(a, F, 1)] -= f1 * dx1
         LS[_ix(a, F, 2)] -= f2 * dx2
@@ -134,7 +159,7 @@ def _springs(sa, sb, sk, LR, LG, LS, relax):
 
 @jit
 def _acceleration(LS, p, lane, VS):
-    """F(x, v) / m of a point at its stage state (as in ``_kernels._rk4``; stage velocity in
+    """F(x, v) / m of a point at its stage state (as in ``_dynamics.rk4``; stage velocity in
     column ``VS``); clears the spring force. Out of contact with the y < 0 plane its terms
     are -0.0, which added to any number leaves it unchanged, bit for bit."""
     fx = LS[_ix(p, F, lane)] + (-K.DRAG) * LS[_ix(p, VS, lane)]
@@ -233,23 +258,8 @@ def _last_points(LS, n_dyn):
 
 
 @jit
-def length_correction(dx, dy, dd, L0, hi, lo):
-    """The projection test of physics §3.4 for a spring of extent ``(dx, dy)``, ``dd = dx^2 +
-    dy^2``, rest length ``L0`` and bounds ``hi``, ``lo``: its correction, or (0, 0, False).
-    Shared with ``_kernels._limit``."""
-    d = math.sqrt(dd)
-    if d / L0 > hi:
-        f = (d - hi * L0) / (2 * d)
-    elif d / L0 < lo:
-        f = (d - lo * L0) / (2 * d)
-    else:
-        return 0.0, 0.0, False
-    return dx * f, dy * f, True
-
-
-@jit
 def _limit(LS, a, b, lane, L0, hi, lo):
-    """``_kernels._limit`` for one lane whose squared length fell outside the sure range."""
+    """``_dynamics._limit`` for one lane whose squared length fell outside the sure range."""
     dx = LS[_ix(a, XS, lane)] - LS[_ix(b, XS, lane)]
     dy = LS[_ix(a, XS + 1, lane)] - LS[_ix(b, XS + 1, lane)]
     return length_correction(dx, dy, dx * dx + dy * dy, L0, hi, lo)
@@ -270,14 +280,15 @@ def _sure(LS, a, b, q0, q1):
 
 @jit
 def _project(LS, proj, n_dyn, dfixed):
-    """Edge-length projection (physics §3.4, as ``_kernels._project``) on the lanes' XS columns:
+    """Edge-length projection (physics §3.4, as ``_dynamics.project``) on the lanes' XS columns:
     pass A over the active springs, simultaneous, with the correction of each lane summed in
     its IX columns (free after RK4); pass B over the rigid cells' sides, in order.
 
-    ``proj = (a, b, L0, q, ra, rb, rL0, rq)``. Lanes whose lengths are all surely in bounds
-    (the common case) cost one packed test per spring.
+    ``proj`` is a :class:`LaneProjection`. Lanes whose lengths are all surely in bounds (the
+    common case) cost one packed test per spring.
     """
-    sa, sb, L0, qa, ra, rb, rL0, rq = proj
+    sa, sb, L0, qa = proj.a, proj.b, proj.L0, proj.sure
+    ra, rb, rL0, rq = proj.rigid_a, proj.rigid_b, proj.rigid_L0, proj.rigid_sure
     moved = 0  # a bit per lane that pass A corrected
     for i in range(sa.shape[0]):
         a, b = sa[i], sb[i]
@@ -290,7 +301,7 @@ def _project(LS, proj, n_dyn, dfixed):
             cx, cy, hit = _limit(LS, a, b, lane, L0[i], K.STRETCH_HI, K.STRETCH_LO)
             if not hit:
                 continue
-            if moved == 0:  # the corrections start from zero, as _kernels' delta does
+            if moved == 0:  # the corrections start from zero, as _dynamics.project's delta does
                 for j in range(n_dyn):
                     for ln in range(NL):
                         LS[_ix(j, IX, ln)] = 0.0
@@ -326,13 +337,13 @@ def _project(LS, proj, n_dyn, dfixed):
 
 
 @jit
-def rk4(LS, LR, LG, sp, dyn_pts, d0, dfixed, live, pos, coll, planed, in_lanes):
+def rk4(LS, LR, LG, springs, dyn_pts, d0, dfixed, live, pos, coll, planed, in_lanes):
     """One substep's relaxation and RK4 (physics §3.2 steps 2-3) for the lanes of a group. The
     new positions go to the XS columns for :func:`project` if ``in_lanes``, else straight to
     the ``live`` lanes' worlds; the velocities stay in the lanes (see :func:`lanes_begin`).
 
-    ``sp = (a, b, k)`` of the active springs with lane rows as ends; ``d0[l]`` is the offset
-    of lane l's world in ``dyn_pts``.
+    ``springs`` (:class:`LaneSprings`) are the active springs; ``d0[l]`` is the offset of lane
+    l's world in ``dyn_pts``.
     ``planed``: the plane columns hold terms of a point in contact (else all are -0.0);
     returns the same for the next call.
     """
@@ -352,7 +363,7 @@ def rk4(LS, LR, LG, sp, dyn_pts, d0, dfixed, live, pos, coll, planed, in_lanes):
             else:
                 _plane_terms(LS, n_dyn, XS, VS)
             planed = below > 0
-        _springs(sp[0], sp[1], sp[2], LR, LG, LS, stage == 0)
+        _springs(springs, LR, LG, LS, stage == 0)
         if stage == 0:
             below = _first_points(LS, n_dyn)
         elif stage < 3:

@@ -16,11 +16,10 @@ import numpy as np
 
 from voxelsim import constants as K
 from voxelsim._build import WorldModel
+from voxelsim._certificates import CERT_C, CERT_MARGIN
 from voxelsim._lanes import NC, NCOL, NL, PL
 
 NARROW_BUFFER = 512  # pairs collected before the narrow phase runs (it flushes when full)
-CERT_MARGIN = 0.0025  # motion (simulator units) that ends a certificate epoch (_kernels)
-CERT_C = 4  # corners a certificate may leave to an exact c == 0 check (_kernels._narrow)
 # Identical worlds are stepped in lane groups of up to NL (voxelsim._lanes) when at least this
 # many share a topology: a group costs about what NL single worlds' RK4 would at half the rate,
 # so two worlds are cheaper stepped alone.
@@ -146,7 +145,7 @@ class State(NamedTuple):
     sweep_order: np.ndarray  # (surface cells,) each object's cells by box x (_build_pairs)
     sweep_keys: np.ndarray  # (surface cells,) their boxes' left edges, sorted
     sweep_cand: np.ndarray  # (surface cells,) scratch: one cell's partners, by offset
-    cert_bound: np.ndarray  # (B,) motion bound at the start of the epoch (_kernels._new_epoch)
+    cert_bound: np.ndarray  # (B,) motion bound at the start of the epoch (_certificates)
     cert_pos: np.ndarray  # (P, 2) positions at the start of the epoch
     cert_moved: np.ndarray  # (B,) largest coordinate change of a point since cert_pos
     cert_margin: np.ndarray  # (B,) the epoch ends when a point has moved more than this
