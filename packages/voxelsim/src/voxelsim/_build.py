@@ -250,13 +250,42 @@ def _check_overlaps(objects: Sequence[WorldObject]) -> None:
             owner[key] = obj.name
 
 
-def build_world(objects: Sequence[WorldObject]) -> WorldModel:
-    """Build the model of a world from its objects (physics §2.2-2.5, 4).
+class _Linked:
+    """Whether cell (r0, c0) is glued to (r1, c1) in an object (False outside the grid)."""
 
-    Raises:
-        ValueError: duplicate names, overlapping objects, or no objects.
-    """
-    objects = list(objects)
+    def __init__(self, grid: np.ndarray, connections: np.ndarray | None) -> None:
+        self.grid, self.links = grid, _connection_set(grid, connections)
+
+    def __call__(self, r0: int, c0: int, r1: int, c1: int) -> bool:
+        h, w = self.grid.shape
+        if not (0 <= r1 < h and 0 <= c1 < w) or self.grid[r1, c1] == K.EMPTY:
+            return False
+        return (r0 * w + c0, r1 * w + c1) in self.links
+
+
+@dataclass
+class _Parts:
+    """A world's points, springs and cells as they are created, in EvoGym's load order."""
+
+    pos: list[tuple[float, float]] = field(default_factory=list)
+    fixed: list[bool] = field(default_factory=list)
+    springs: list[list] = field(default_factory=list)  # [a, b, rest0, k]
+    cells: dict[str, list] = field(
+        default_factory=lambda: {k: [] for k in ("mat", "obj", "rc", "corners", "sides", "surf")}
+    )
+    act_springs: list[tuple[int, int]] = field(default_factory=list)
+
+    def point(self, xy: tuple[float, float]) -> int:
+        self.pos.append(xy)
+        self.fixed.append(False)
+        return len(self.pos) - 1
+
+    def side(self, a: int, b: int) -> int:
+        self.springs.append([a, b, K.SIDE_REST, K.K_RIGID_SIDE])
+        return len(self.springs) - 1
+
+
+def _check_world(objects: list) -> None:
     if not objects:
         raise ValueError("a world needs at least one object")
     names = [o.name for o in objects]
@@ -267,152 +296,162 @@ def build_world(objects: Sequence[WorldObject]) -> WorldModel:
             raise ValueError(f"world objects must be WorldObject, got {type(o).__name__}")
     _check_overlaps(objects)
 
-    pos: list[tuple[float, float]] = []
-    fixed: list[bool] = []
-    springs: list[list] = []  # [a, b, rest0, k]
-    cells: dict[str, list] = {k: [] for k in ("mat", "obj", "rc", "corners", "sides", "surf")}
-    infos = []
-    act_springs = []
-    for oi, obj in enumerate(load_order(objects)):
-        p_start, c_start = len(pos), len(cells["mat"])
-        grid = obj.structure
-        h, w = grid.shape
-        links = _connection_set(grid, obj.connections)
 
-        def linked(r0, c0, r1, c1, _grid=grid, _links=links, _h=h, _w=w):
-            if not (0 <= r1 < _h and 0 <= c1 < _w) or _grid[r1, c1] == K.EMPTY:
-                return False
-            return (r0 * _w + c0, r1 * _w + c1) in _links
+def _points_and_sides(obj: WorldObject, linked: _Linked, parts: _Parts) -> tuple[dict, dict]:
+    """First pass over an object's cells (physics §2.3): corner points, shared with glued
+    neighbours, and side springs (top shared with the cell above, left with the cell to the
+    left). Returns each cell's corners (TL, TR, BL, BR) and sides (top, right, bottom, left)."""
+    grid = obj.structure
+    h, w = grid.shape
+    sx = obj.x * K.CELL
+    top = obj.y * K.CELL + h * K.CELL
+    corner: dict[tuple[int, int], list[int]] = {}
+    side: dict[tuple[int, int], list[int]] = {}
+    for r in range(h):
+        for c in range(w):
+            if grid[r, c] == K.EMPTY:
+                continue
+            left, right = sx + c * K.CELL, sx + (c + 1) * K.CELL
+            ytop, ybot = top - r * K.CELL, top - (r + 1) * K.CELL
+            up, lf = linked(r, c, r - 1, c), linked(r, c, r, c - 1)
+            # TL: up.BL, then left.TR, then the upper-left cell's BR via a diagonal link
+            tl = None
+            if up:
+                tl = corner[(r - 1, c)][BL]
+            if lf:
+                tl = corner[(r, c - 1)][TR]
+            if (up and linked(r - 1, c, r - 1, c - 1)) or (lf and linked(r, c - 1, r - 1, c - 1)):
+                tl = corner[(r - 1, c - 1)][BR]
+            # TR: up.BR, then the upper-right cell's BL via "up then right" / "right then up"
+            tr = None
+            if up:
+                tr = corner[(r - 1, c)][BR]
+            rt = linked(r, c, r, c + 1)
+            if (up and linked(r - 1, c, r - 1, c + 1)) or (rt and linked(r, c + 1, r - 1, c + 1)):
+                tr = corner[(r - 1, c + 1)][BL]
+            bl = corner[(r, c - 1)][BR] if lf else None
+            ids = []
+            for ref, xy in (
+                (tl, (left, ytop)),
+                (tr, (right, ytop)),
+                (bl, (left, ybot)),
+                (None, (right, ybot)),
+            ):
+                ids.append(parts.point(xy) if ref is None else ref)
+            corner[(r, c)] = ids
+            if grid[r, c] == K.FIXED:
+                for i in ids:
+                    parts.fixed[i] = True
+            s_top = side[(r - 1, c)][BOTTOM] if up else parts.side(ids[TL], ids[TR])
+            s_bot = parts.side(ids[BL], ids[BR])
+            s_left = side[(r, c - 1)][RIGHT] if lf else parts.side(ids[TL], ids[BL])
+            s_right = parts.side(ids[TR], ids[BR])
+            side[(r, c)] = [s_top, s_right, s_bot, s_left]
+    return corner, side
 
-        sx = obj.x * K.CELL
-        top = obj.y * K.CELL + h * K.CELL
-        corner: dict[tuple[int, int], list[int]] = {}
-        side: dict[tuple[int, int], list[int]] = {}
-        for r in range(h):
-            for c in range(w):
-                if grid[r, c] == K.EMPTY:
-                    continue
-                left, right = sx + c * K.CELL, sx + (c + 1) * K.CELL
-                ytop, ybot = top - r * K.CELL, top - (r + 1) * K.CELL
-                up, lf = linked(r, c, r - 1, c), linked(r, c, r, c - 1)
-                # TL: up.BL, then left.TR, then the upper-left cell's BR via a diagonal link
-                tl = None
-                if up:
-                    tl = corner[(r - 1, c)][BL]
-                if lf:
-                    tl = corner[(r, c - 1)][TR]
-                if (up and linked(r - 1, c, r - 1, c - 1)) or (
-                    lf and linked(r, c - 1, r - 1, c - 1)
-                ):
-                    tl = corner[(r - 1, c - 1)][BR]
-                # TR: up.BR, then the upper-right cell's BL via "up then right" / "right then up"
-                tr = None
-                if up:
-                    tr = corner[(r - 1, c)][BR]
-                rt = linked(r, c, r, c + 1)
-                if (up and linked(r - 1, c, r - 1, c + 1)) or (
-                    rt and linked(r, c + 1, r - 1, c + 1)
-                ):
-                    tr = corner[(r - 1, c + 1)][BL]
-                bl = corner[(r, c - 1)][BR] if lf else None
-                ids = []
-                for ref, xy in (
-                    (tl, (left, ytop)),
-                    (tr, (right, ytop)),
-                    (bl, (left, ybot)),
-                    (None, (right, ybot)),
-                ):
-                    if ref is None:
-                        ref = len(pos)
-                        pos.append(xy)
-                        fixed.append(False)
-                    ids.append(ref)
-                corner[(r, c)] = ids
-                if grid[r, c] == K.FIXED:
-                    for i in ids:
-                        fixed[i] = True
 
-                # sides: top shared with up's bottom, left with left's right; others new
-                def new_spring(a, b):
-                    springs.append([a, b, K.SIDE_REST, K.K_RIGID_SIDE])
-                    return len(springs) - 1
+def _diagonals(grid: np.ndarray, corner: dict, side: dict, parts: _Parts) -> None:
+    """Second pass: each cell's two diagonal springs, and its sides' stiffness by material
+    (physics §2.4; rigid and fixed cells keep the rigid side stiffness)."""
+    h, w = grid.shape
+    for r in range(h):
+        for c in range(w):
+            m = grid[r, c]
+            if m == K.EMPTY:
+                continue
+            tl, tr, bl, br = corner[(r, c)]
+            if m in (K.RIGID, K.FIXED):
+                kd, ks = K.K_RIGID_DIAG, None
+            elif m == K.SOFT:
+                kd, ks = K.K_SOFT_DIAG, K.K_SOFT_SIDE
+            else:
+                kd, ks = K.K_ACT_DIAG, K.K_ACT_SIDE
+            parts.springs.append([tr, bl, K.DIAG_REST, kd])
+            parts.springs.append([tl, br, K.DIAG_REST, kd])
+            if ks is not None:
+                for s in side[(r, c)]:
+                    parts.springs[s][3] = ks
 
-                s_top = side[(r - 1, c)][BOTTOM] if up else new_spring(ids[TL], ids[TR])
-                s_bot = new_spring(ids[BL], ids[BR])
-                s_left = side[(r, c - 1)][RIGHT] if lf else new_spring(ids[TL], ids[BL])
-                s_right = new_spring(ids[TR], ids[BR])
-                side[(r, c)] = [s_top, s_right, s_bot, s_left]
 
-        for r in range(h):  # second pass: diagonals and side stiffness by material
-            for c in range(w):
-                m = grid[r, c]
-                if m == K.EMPTY:
-                    continue
-                tl, tr, bl, br = corner[(r, c)]
-                if m in (K.RIGID, K.FIXED):
-                    kd, ks = K.K_RIGID_DIAG, None
-                elif m == K.SOFT:
-                    kd, ks = K.K_SOFT_DIAG, K.K_SOFT_SIDE
-                else:
-                    kd, ks = K.K_ACT_DIAG, K.K_ACT_SIDE
-                springs.append([tr, bl, K.DIAG_REST, kd])
-                springs.append([tl, br, K.DIAG_REST, kd])
-                if ks is not None:
-                    for s in side[(r, c)]:
-                        springs[s][3] = ks
+def _cells(
+    grid: np.ndarray, oi: int, linked: _Linked, corner: dict, side: dict, parts: _Parts
+) -> None:
+    """Third pass: the cells in row-major order with their surface flags (a side without a
+    glued neighbour) and the two springs each actuator drives (physics §4)."""
+    h, w = grid.shape
+    for r in range(h):
+        for c in range(w):
+            m = grid[r, c]
+            if m == K.EMPTY:
+                continue
+            surf = [
+                not linked(r, c, r - 1, c),
+                not linked(r, c, r, c + 1),
+                not linked(r, c, r + 1, c),
+                not linked(r, c, r, c - 1),
+            ]
+            cells = parts.cells
+            cells["mat"].append(int(m))
+            cells["obj"].append(oi)
+            cells["rc"].append((r, c))
+            cells["corners"].append(tuple(corner[(r, c)]))
+            cells["sides"].append(side[(r, c)])
+            cells["surf"].append(surf)
+            if m == K.H_ACT:
+                parts.act_springs.append((side[(r, c)][TOP], side[(r, c)][BOTTOM]))
+            elif m == K.V_ACT:
+                parts.act_springs.append((side[(r, c)][LEFT], side[(r, c)][RIGHT]))
 
-        for r in range(h):  # cells, surfaces, oriented side endpoints, actuators
-            for c in range(w):
-                m = grid[r, c]
-                if m == K.EMPTY:
-                    continue
-                tl, tr, bl, br = corner[(r, c)]
-                surf = [
-                    not linked(r, c, r - 1, c),
-                    not linked(r, c, r, c + 1),
-                    not linked(r, c, r + 1, c),
-                    not linked(r, c, r, c - 1),
-                ]
-                cells["mat"].append(int(m))
-                cells["obj"].append(oi)
-                cells["rc"].append((r, c))
-                cells["corners"].append((tl, tr, bl, br))
-                cells["sides"].append(side[(r, c)])
-                cells["surf"].append(surf)
-                if m == K.H_ACT:
-                    act_springs.append((side[(r, c)][TOP], side[(r, c)][BOTTOM]))
-                elif m == K.V_ACT:
-                    act_springs.append((side[(r, c)][LEFT], side[(r, c)][RIGHT]))
-        n_cells_obj = len(cells["mat"]) - c_start
-        mats = np.array(cells["mat"][c_start:], dtype=np.int64)
-        infos.append(
-            ObjectInfo(
-                name=obj.name,
-                is_robot=obj.is_robot,
-                structure=grid,
-                x=obj.x,
-                y=obj.y,
-                points=slice(p_start, len(pos)),
-                cells=slice(c_start, c_start + n_cells_obj),
-                actuator_cells=c_start + np.flatnonzero(np.isin(mats, (K.H_ACT, K.V_ACT))),
-            )
-        )
 
-    spring_arr = np.array(springs, dtype=np.float64).reshape(-1, 4)
-    corners = np.array(cells["corners"], dtype=np.int64).reshape(-1, 4)
-    surface = np.array(cells["surf"], dtype=bool).reshape(-1, 4)
-    # side endpoints in creation order: top TL->TR, right TR->BR, bottom BL->BR, left TL->BL;
-    # surface bottom and left sides are swapped so that every surface side points outward
+def _side_ends(corners: np.ndarray, surface: np.ndarray) -> np.ndarray:
+    """Side endpoints in creation order: top TL->TR, right TR->BR, bottom BL->BR, left TL->BL;
+    surface bottom and left sides are swapped so that every surface side points outward."""
     ends = np.stack(
         [corners[:, [TL, TR]], corners[:, [TR, BR]], corners[:, [BL, BR]], corners[:, [TL, BL]]],
         axis=1,
     )
     ends[:, BOTTOM][surface[:, BOTTOM]] = ends[:, BOTTOM][surface[:, BOTTOM]][:, ::-1]
     ends[:, LEFT][surface[:, LEFT]] = ends[:, LEFT][surface[:, LEFT]][:, ::-1]
+    return np.ascontiguousarray(ends)
+
+
+def build_world(objects: Sequence[WorldObject]) -> WorldModel:
+    """Build the model of a world from its objects (physics §2.2-2.5, 4).
+
+    Raises:
+        ValueError: duplicate names, overlapping objects, or no objects.
+    """
+    objects = list(objects)
+    _check_world(objects)
+    parts = _Parts()
+    infos = []
+    for oi, obj in enumerate(load_order(objects)):
+        p_start, c_start = len(parts.pos), len(parts.cells["mat"])
+        linked = _Linked(obj.structure, obj.connections)
+        corner, side = _points_and_sides(obj, linked, parts)
+        _diagonals(obj.structure, corner, side, parts)
+        _cells(obj.structure, oi, linked, corner, side, parts)
+        mats = np.array(parts.cells["mat"][c_start:], dtype=np.int64)
+        infos.append(
+            ObjectInfo(
+                name=obj.name,
+                is_robot=obj.is_robot,
+                structure=obj.structure,
+                x=obj.x,
+                y=obj.y,
+                points=slice(p_start, len(parts.pos)),
+                cells=slice(c_start, len(parts.cells["mat"])),
+                actuator_cells=c_start + np.flatnonzero(np.isin(mats, (K.H_ACT, K.V_ACT))),
+            )
+        )
+    cells = parts.cells
+    spring_arr = np.array(parts.springs, dtype=np.float64).reshape(-1, 4)
+    corners = np.array(cells["corners"], dtype=np.int64).reshape(-1, 4)
+    surface = np.array(cells["surf"], dtype=bool).reshape(-1, 4)
     return WorldModel(
         objects=tuple(infos),
-        pos0=np.array(pos, dtype=np.float64).reshape(-1, 2),
-        fixed=np.array(fixed, dtype=bool),
+        pos0=np.array(parts.pos, dtype=np.float64).reshape(-1, 2),
+        fixed=np.array(parts.fixed, dtype=bool),
         spring_ab=spring_arr[:, :2].astype(np.int64),
         rest0=spring_arr[:, 2].copy(),
         stiffness=spring_arr[:, 3].copy(),
@@ -422,7 +461,7 @@ def build_world(objects: Sequence[WorldObject]) -> WorldModel:
         cell_corners=corners,
         cell_sides=np.array(cells["sides"], dtype=np.int64).reshape(-1, 4),
         cell_surface=surface,
-        cell_side_ends=np.ascontiguousarray(ends),
-        act_springs=np.array(act_springs, dtype=np.int64).reshape(-1, 2),
+        cell_side_ends=_side_ends(corners, surface),
+        act_springs=np.array(parts.act_springs, dtype=np.int64).reshape(-1, 2),
         names=tuple(i.name for i in infos),
     )

@@ -164,200 +164,250 @@ def _offsets(counts: Sequence[int]) -> np.ndarray:
     return np.concatenate([[0], np.cumsum(counts)]).astype(np.int64)
 
 
+class _Dynamic(NamedTuple):
+    """A world's points and springs that RK4 must integrate (physics §3.2)."""
+
+    points: np.ndarray  # (P,) bool: free, or fixed but sharing a spring with a free point or
+    # belonging to a rigid cell (their in-stage motion is kept)
+    springs: np.ndarray  # (S,) bool: touching a dynamic point
+    rigid: np.ndarray  # rigid cells
+    cell_static: np.ndarray  # (N,) bool: no corner of the cell is dynamic
+
+
+def _dynamic(m: WorldModel) -> _Dynamic:
+    a, b = m.spring_ab[:, 0], m.spring_ab[:, 1]
+    dyn = ~m.fixed.copy()
+    free_spring = dyn[a] | dyn[b]
+    dyn[a[free_spring]] = True
+    dyn[b[free_spring]] = True
+    rigid = np.flatnonzero(m.cell_material == K.RIGID)
+    dyn[m.cell_corners[rigid].ravel()] = True
+    return _Dynamic(dyn, dyn[a] | dyn[b], rigid, ~dyn[m.cell_corners].any(axis=1))
+
+
+def _lane_layout(
+    m: WorldModel, d: _Dynamic, at: dict[str, int]
+) -> tuple[dict[str, np.ndarray], tuple[bytes, ...]]:
+    """The lane rows (voxelsim._lanes) of a world's dynamic points, then of the fixed ends of
+    its active springs; the springs and rigid sides by lane row; and the key that the worlds
+    of one lane group must share (their RK4 topology)."""
+    a, b = m.spring_ab[:, 0], m.spring_ab[:, 1]
+    dyn_idx, act_idx = np.flatnonzero(d.points), np.flatnonzero(d.springs)
+    row = -np.ones(m.n_points, dtype=np.int64)
+    row[dyn_idx] = np.arange(dyn_idx.size)
+    tips = np.concatenate([a[act_idx], b[act_idx]])
+    extra = np.unique(tips[row[tips] < 0])
+    row[extra] = dyn_idx.size + np.arange(extra.size)
+    rig_s = m.cell_sides[d.rigid].ravel()  # pass B's springs, cell by cell, side by side
+    layout = {
+        "aspr_la": row[a[act_idx]],
+        "aspr_lb": row[b[act_idx]],
+        "rig_la": row[a[rig_s]],
+        "rig_lb": row[b[rig_s]],
+        "rig_s": rig_s + at["spring"],
+        "xtra": extra + at["point"],
+        "dyn_fixed": m.fixed[dyn_idx],
+    }
+    key = (dyn_idx, a[act_idx], b[act_idx], m.stiffness[act_idx], m.rest0[act_idx], extra)
+    key += (rig_s, m.rest0[rig_s], m.fixed[dyn_idx])
+    return layout, tuple(np.ascontiguousarray(x).tobytes() for x in key)
+
+
+def _objects(m: WorldModel, d: _Dynamic, at: dict[str, int]) -> dict[str, list]:
+    """Per object: robot and static flags, surface cells, grid placement and, for a static
+    object, its cell look-up grid and the union of its surface cells' boxes."""
+    out: dict[str, list] = {k: [] for k in ("robot", "static", "surf", "gx", "gy", "h", "w")}
+    out.update(lut=[], lut_count=[], box=[], surf_count=[])
+    for info in m.objects:
+        cells = np.arange(info.cells.start, info.cells.stop)
+        surf = cells[m.cell_surface[cells].any(axis=1)]
+        static = bool(d.cell_static[cells].all())
+        h, w = info.structure.shape
+        row = {"robot": info.is_robot, "static": static, "surf": surf + at["cell"]}
+        row.update(gx=info.x, gy=info.y, h=h, w=w, surf_count=surf.size)
+        for key, value in row.items():
+            out[key].append(value)
+        if static:
+            lut = -np.ones(h * w, dtype=np.int64)
+            lut[m.cell_rc[surf, 0] * w + m.cell_rc[surf, 1]] = surf + at["cell"]
+            out["lut"].append(lut)
+            out["lut_count"].append(lut.size)
+            xy = m.pos0[m.cell_corners[surf]].reshape(-1, 2)
+            out["box"].append([xy[:, 0].min(), xy[:, 0].max(), xy[:, 1].min(), xy[:, 1].max()])
+        else:
+            out["lut_count"].append(0)
+            out["box"].append([np.inf, -np.inf, np.inf, -np.inf])
+    return out
+
+
+def _pair_capacity(surf_count: Sequence[int], static: Sequence[bool]) -> int:
+    """Candidate-list entries a world reserves: per pair of dynamic objects, the product of
+    their surface cells, at most 32 per surface cell."""
+    cap = 0
+    for i in range(len(surf_count)):
+        for j in range(i, len(surf_count)):
+            if not static[i] and not static[j]:
+                cap += min(surf_count[i] * surf_count[j], 32 * (surf_count[i] + surf_count[j]))
+    return cap
+
+
+def _world_parts(
+    m: WorldModel, at: dict[str, int]
+) -> tuple[dict[str, list], dict[str, list], tuple[bytes, ...]]:
+    """One world's share of the batch arrays (indices already global: ``at`` holds where its
+    points, springs and cells start), of the offset counts, and its lane-group key."""
+    d = _dynamic(m)
+    layout, key = _lane_layout(m, d, at)
+    n_drive = np.bincount(m.act_springs.ravel(), minlength=m.n_springs).astype(np.float64)
+    objects = _objects(m, d, at)
+    moving = np.flatnonzero(m.cell_surface.any(axis=1) & ~d.cell_static)
+    parts = {
+        "fixed": m.fixed,
+        "spr_a": m.spring_ab[:, 0] + at["point"],
+        "spr_b": m.spring_ab[:, 1] + at["point"],
+        "rest0": m.rest0,
+        "stiffness": m.stiffness,
+        "dyn_pts": np.flatnonzero(d.points) + at["point"],
+        "aspr": np.flatnonzero(d.springs) + at["spring"],
+        "rig_cells": d.rigid + at["cell"],
+        "act_springs": m.act_springs + at["spring"],
+        "act_count": n_drive,
+        "touched": np.flatnonzero(n_drive) + at["spring"],
+        "obj_robot": objects["robot"],
+        "obj_static": objects["static"],
+        "surf_cells": objects["surf"],
+        "obj_gx": objects["gx"],
+        "obj_gy": objects["gy"],
+        "obj_h": objects["h"],
+        "obj_w": objects["w"],
+        "lut": objects["lut"],
+        "obj_box": objects["box"],
+        "cell_corners": m.cell_corners + at["point"],
+        "cell_sides": m.cell_sides + at["spring"],
+        "cell_surface": m.cell_surface,
+        "cell_ends": m.cell_side_ends + at["point"],
+        "cell_rc": m.cell_rc,
+        "cell_static": d.cell_static,
+        "dyn_surf": moving + at["cell"],
+        **layout,
+    }
+    parts = {k: v if isinstance(v, list) else [v] for k, v in parts.items()}
+    counts = {
+        "pt": [m.n_points],
+        "dyn": [int(d.points.sum())],
+        "aspr": [int(d.springs.sum())],
+        "rig": [d.rigid.size],
+        "act": [m.n_actuators],
+        "obj": [len(m.objects)],
+        "touch": [int(np.count_nonzero(n_drive))],
+        "xtra": [parts["xtra"][0].size],
+        "surf": objects["surf_count"],
+        "lut": objects["lut_count"],
+        "pcap": [_pair_capacity(objects["surf_count"], objects["static"])],
+        "dsurf": [moving.size],
+    }
+    return parts, counts, key
+
+
+def _cat(parts: Sequence, dtype, shape_tail: tuple[int, ...] = ()) -> np.ndarray:
+    arrays = [np.asarray(p, dtype=dtype).reshape(-1, *shape_tail) for p in parts]
+    return np.ascontiguousarray(
+        np.concatenate(arrays) if arrays else np.zeros((0, *shape_tail), dtype)
+    )
+
+
 def pack(models: Sequence[WorldModel], lanes: bool = True) -> Topology:
     """Concatenate ``models`` into one :class:`Topology` (``lanes``: form lane groups)."""
-    fixed, spr_a, spr_b, rest0, stiff = [], [], [], [], []
-    dyn_pts, aspr, rig_cells, act_springs, act_count, touched = [], [], [], [], [], []
-    obj_robot, obj_static, surf_cells, gx, gy, oh, ow, luts = [], [], [], [], [], [], [], []
-    obj_box = []
-    lane_a, lane_b, xtra, dyn_fixed, keys, lane_rows = [], [], [], [], [], []
-    rig_a, rig_b, rig_s_all = [], [], []
-    corners, sides, surface, ends, rc, cstatic = [], [], [], [], [], []
-    n_pt = n_sp = n_cell = 0
-    counts = {k: [] for k in ("pt", "dyn", "aspr", "rig", "act", "obj", "touch", "xtra")}
-    surf_counts, lut_counts, pair_caps, dyn_surf, dsurf_counts = [], [], [], [], []
+    parts: dict[str, list] = {}
+    counts: dict[str, list] = {}
+    keys = []
+    at = {"point": 0, "spring": 0, "cell": 0}
     for m in models:
-        P, S = m.n_points, m.n_springs
-        a, b = m.spring_ab[:, 0], m.spring_ab[:, 1]
-        dyn = ~m.fixed.copy()
-        free_spring = dyn[a] | dyn[b]
-        dyn[a[free_spring]] = True
-        dyn[b[free_spring]] = True
-        rigid = np.flatnonzero(m.cell_material == K.RIGID)
-        dyn[m.cell_corners[rigid].ravel()] = True
-        spring_dyn = dyn[a] | dyn[b]
-        dyn_idx, act_idx = np.flatnonzero(dyn), np.flatnonzero(spring_dyn)
-        row = -np.ones(P, dtype=np.int64)
-        row[dyn_idx] = np.arange(dyn_idx.size)
-        tips = np.concatenate([a[act_idx], b[act_idx]])
-        extra = np.unique(tips[row[tips] < 0])
-        row[extra] = dyn_idx.size + np.arange(extra.size)
-        lane_a.append(row[a[act_idx]])
-        lane_b.append(row[b[act_idx]])
-        rig_s = m.cell_sides[rigid].ravel()  # pass B's springs, cell by cell, side by side
-        rig_a.append(row[a[rig_s]])
-        rig_b.append(row[b[rig_s]])
-        rig_s_all.append(rig_s + n_sp)
-        xtra.append(extra + n_pt)
-        dyn_fixed.append(m.fixed[dyn_idx])
-        keys.append(
-            tuple(
-                np.ascontiguousarray(x).tobytes()
-                for x in (
-                    dyn_idx,
-                    a[act_idx],
-                    b[act_idx],
-                    m.stiffness[act_idx],
-                    m.rest0[act_idx],
-                    extra,
-                    rig_s,
-                    m.rest0[rig_s],
-                    m.fixed[dyn_idx],
-                )
-            )
-        )
-        lane_rows.append(dyn_idx.size + extra.size)
-        fixed.append(m.fixed)
-        spr_a.append(a + n_pt)
-        spr_b.append(b + n_pt)
-        rest0.append(m.rest0)
-        stiff.append(m.stiffness)
-        dyn_pts.append(np.flatnonzero(dyn) + n_pt)
-        aspr.append(np.flatnonzero(spring_dyn) + n_sp)
-        rig_cells.append(rigid + n_cell)
-        act_springs.append(m.act_springs + n_sp)
-        n_drive = np.bincount(m.act_springs.ravel(), minlength=S).astype(np.float64)
-        act_count.append(n_drive)
-        touched.append(np.flatnonzero(n_drive) + n_sp)
-        c_static = ~dyn[m.cell_corners].any(axis=1)
-        for oi, info in enumerate(m.objects):
-            cells = np.arange(info.cells.start, info.cells.stop)
-            surf = cells[m.cell_surface[cells].any(axis=1)]
-            static = bool(c_static[cells].all())
-            obj_robot.append(info.is_robot)
-            obj_static.append(static)
-            surf_cells.append(surf + n_cell)
-            surf_counts.append(surf.size)
-            h, w = info.structure.shape
-            gx.append(info.x)
-            gy.append(info.y)
-            oh.append(h)
-            ow.append(w)
-            if static:
-                lut = -np.ones(h * w, dtype=np.int64)
-                r, c = m.cell_rc[surf, 0], m.cell_rc[surf, 1]
-                lut[r * w + c] = surf + n_cell
-                luts.append(lut)
-                lut_counts.append(lut.size)
-                xy = m.pos0[m.cell_corners[surf]].reshape(-1, 2)
-                obj_box.append([xy[:, 0].min(), xy[:, 0].max(), xy[:, 1].min(), xy[:, 1].max()])
-            else:
-                lut_counts.append(0)
-                obj_box.append([np.inf, -np.inf, np.inf, -np.inf])
-            del oi
-        n_surf = [int(m.cell_surface[i.cells].any(axis=1).sum()) for i in m.objects]
-        dyn_obj = [not obj_static[-len(m.objects) + k] for k in range(len(m.objects))]
-        cap = 0
-        for i in range(len(n_surf)):
-            for j in range(i, len(n_surf)):
-                if dyn_obj[i] and dyn_obj[j]:
-                    cap += min(n_surf[i] * n_surf[j], 32 * (n_surf[i] + n_surf[j]))
-        pair_caps.append(cap)
-        moving = np.flatnonzero(m.cell_surface.any(axis=1) & ~c_static)
-        dyn_surf.append(moving + n_cell)
-        dsurf_counts.append(moving.size)
-        corners.append(m.cell_corners + n_pt)
-        sides.append(m.cell_sides + n_sp)
-        surface.append(m.cell_surface)
-        ends.append(m.cell_side_ends + n_pt)
-        rc.append(m.cell_rc)
-        cstatic.append(c_static)
-        for k, v in (
-            ("pt", P),
-            ("dyn", int(dyn.sum())),
-            ("aspr", int(spring_dyn.sum())),
-            ("rig", rigid.size),
-            ("act", m.n_actuators),
-            ("obj", len(m.objects)),
-            ("touch", int(np.count_nonzero(n_drive))),
-            ("xtra", extra.size),
-        ):
-            counts[k].append(v)
-        n_pt += P
-        n_sp += S
-        n_cell += len(m.cell_material)
+        world, world_counts, key = _world_parts(m, at)
+        for name, value in world.items():
+            parts.setdefault(name, []).extend(value)
+        for name, value in world_counts.items():
+            counts.setdefault(name, []).extend(value)
+        keys.append(key)
+        at["point"] += m.n_points
+        at["spring"] += m.n_springs
+        at["cell"] += len(m.cell_material)
 
-    def cat(parts, dtype, shape_tail=()):
-        parts = [np.asarray(p, dtype=dtype).reshape(-1, *shape_tail) for p in parts]
-        return np.ascontiguousarray(
-            np.concatenate(parts) if parts else np.zeros((0, *shape_tail), dtype)
-        )
+    def cat(name, dtype=np.int64, shape_tail=()):
+        return _cat(parts.get(name, []), dtype, shape_tail)
 
-    all_a, all_b, all_rest0 = cat(spr_a, np.int64), cat(spr_b, np.int64), cat(rest0, np.float64)
-    all_aspr, all_rig = cat(aspr, np.int64), cat(rig_s_all, np.int64)
-    aspr_L0 = np.ascontiguousarray(all_rest0[all_aspr])
-    spr_rq = _sure_inside(all_rest0, K.RIGID_LO, K.RIGID_HI)
+    def offsets(name):
+        return _offsets(counts.get(name, []))
+
+    def small(name, dtype=np.int64):
+        return np.array(parts.get(name, []), dtype=dtype)
+
+    spr_a, spr_b, rest0 = cat("spr_a"), cat("spr_b"), cat("rest0", np.float64)
+    aspr, rig_s = cat("aspr"), cat("rig_s")
+    aspr_L0 = np.ascontiguousarray(rest0[aspr])
+    spr_rq = _sure_inside(rest0, K.RIGID_LO, K.RIGID_HI)
     groups = _step_groups(keys) if lanes else [[w] for w in range(len(models))]
     g_w = -np.ones((len(groups), NL), dtype=np.int64)
     for g, ws in enumerate(groups):
         g_w[g, : len(ws)] = ws
     g_n = np.array([len(ws) for ws in groups], dtype=np.int64)
     g_lanes = g_n >= LANES_MIN
-    rows = np.array([lane_rows[ws[0]] for ws in groups], dtype=np.int64)
-    n_act = np.array([counts["aspr"][ws[0]] for ws in groups], dtype=np.int64)
+    first = [ws[0] for ws in groups]
+    rows = np.array([counts["dyn"][w] + counts["xtra"][w] for w in first], dtype=np.int64)
+    n_act = np.array([counts["aspr"][w] for w in first], dtype=np.int64)
     return Topology(
-        fixed=cat(fixed, bool),
-        spr_a=all_a,
-        spr_b=all_b,
-        rest0=all_rest0,
-        w_pt=_offsets(counts["pt"]),
-        w_dyn=_offsets(counts["dyn"]),
-        dyn_pts=cat(dyn_pts, np.int64),
-        w_aspr=_offsets(counts["aspr"]),
-        aspr=all_aspr,
-        w_rig=_offsets(counts["rig"]),
-        rig_cells=cat(rig_cells, np.int64),
-        w_act=_offsets(counts["act"]),
-        act_springs=cat(act_springs, np.int64, (2,)),
-        act_count=cat(act_count, np.float64),
-        w_touch=_offsets(counts["touch"]),
-        touched=cat(touched, np.int64),
-        w_obj=_offsets(counts["obj"]),
-        obj_robot=np.array(obj_robot, dtype=bool),
-        obj_static=np.array(obj_static, dtype=bool),
-        obj_surf=_offsets(surf_counts),
-        surf_cells=cat(surf_cells, np.int64),
-        obj_gx=np.array(gx, dtype=np.int64),
-        obj_gy=np.array(gy, dtype=np.int64),
-        obj_h=np.array(oh, dtype=np.int64),
-        obj_w=np.array(ow, dtype=np.int64),
-        obj_lut=_offsets(lut_counts),
-        lut=cat(luts, np.int64),
-        obj_box=cat(obj_box, np.float64, (4,)),
-        cell_corners=cat(corners, np.int64, (4,)),
-        cell_sides=cat(sides, np.int64, (4,)),
-        cell_surface=cat(surface, bool, (4,)),
-        cell_ends=cat(ends, np.int64, (4, 2)),
-        cell_rc=cat(rc, np.int64, (2,)),
-        cell_static=cat(cstatic, bool),
-        w_pcap=_offsets(pair_caps),
-        w_dsurf=_offsets(dsurf_counts),
-        dyn_surf=cat(dyn_surf, np.int64),
-        aspr_a=np.ascontiguousarray(all_a[all_aspr]),
-        aspr_b=np.ascontiguousarray(all_b[all_aspr]),
-        aspr_k=np.ascontiguousarray(cat(stiff, np.float64)[all_aspr]),
+        fixed=cat("fixed", bool),
+        spr_a=spr_a,
+        spr_b=spr_b,
+        rest0=rest0,
+        w_pt=offsets("pt"),
+        w_dyn=offsets("dyn"),
+        dyn_pts=cat("dyn_pts"),
+        w_aspr=offsets("aspr"),
+        aspr=aspr,
+        w_rig=offsets("rig"),
+        rig_cells=cat("rig_cells"),
+        w_act=offsets("act"),
+        act_springs=cat("act_springs", np.int64, (2,)),
+        act_count=cat("act_count", np.float64),
+        w_touch=offsets("touch"),
+        touched=cat("touched"),
+        w_obj=offsets("obj"),
+        obj_robot=small("obj_robot", bool),
+        obj_static=small("obj_static", bool),
+        obj_surf=offsets("surf"),
+        surf_cells=cat("surf_cells"),
+        obj_gx=small("obj_gx"),
+        obj_gy=small("obj_gy"),
+        obj_h=small("obj_h"),
+        obj_w=small("obj_w"),
+        obj_lut=offsets("lut"),
+        lut=cat("lut"),
+        obj_box=cat("obj_box", np.float64, (4,)),
+        cell_corners=cat("cell_corners", np.int64, (4,)),
+        cell_sides=cat("cell_sides", np.int64, (4,)),
+        cell_surface=cat("cell_surface", bool, (4,)),
+        cell_ends=cat("cell_ends", np.int64, (4, 2)),
+        cell_rc=cat("cell_rc", np.int64, (2,)),
+        cell_static=cat("cell_static", bool),
+        w_pcap=offsets("pcap"),
+        w_dsurf=offsets("dsurf"),
+        dyn_surf=cat("dyn_surf"),
+        aspr_a=np.ascontiguousarray(spr_a[aspr]),
+        aspr_b=np.ascontiguousarray(spr_b[aspr]),
+        aspr_k=np.ascontiguousarray(cat("stiffness", np.float64)[aspr]),
         aspr_L0=aspr_L0,
         aspr_q=_sure_inside(aspr_L0, K.STRETCH_LO, K.STRETCH_HI),
         spr_rq=spr_rq,
-        aspr_la=cat(lane_a, np.int64),
-        aspr_lb=cat(lane_b, np.int64),
-        dyn_fixed=cat(dyn_fixed, bool),
-        rig_la=cat(rig_a, np.int64),
-        rig_lb=cat(rig_b, np.int64),
-        rig_L0=np.ascontiguousarray(all_rest0[all_rig]),
-        rig_q=np.ascontiguousarray(spr_rq[all_rig]),
-        w_xtra=_offsets(counts["xtra"]),
-        xtra=cat(xtra, np.int64),
+        aspr_la=cat("aspr_la"),
+        aspr_lb=cat("aspr_lb"),
+        dyn_fixed=cat("dyn_fixed", bool),
+        rig_la=cat("rig_la"),
+        rig_lb=cat("rig_lb"),
+        rig_L0=np.ascontiguousarray(rest0[rig_s]),
+        rig_q=np.ascontiguousarray(spr_rq[rig_s]),
+        w_xtra=offsets("xtra"),
+        xtra=cat("xtra"),
         g_w=g_w,
         g_n=g_n,
         g_lanes=g_lanes,
