@@ -34,6 +34,11 @@ def test_presets_are_valid(name):
         ({"min_survivors": 30}, "min_survivors"),
         ({"L": 20, "eval_interval": 50}, "before the first learning-curve point"),
         ({"schedule": "fixed:10", "eval_interval": 50}, "budget 10, before the first"),
+        ({"c_star": 0}, "c_star must be > 0"),
+        ({"survival_start": 0}, r"GA settings .*survival_start must be in \(0, 1\]"),
+        ({"schedule": "fitcontrol:0.1", "fit_min": 900, "fit_max": 800}, "min_budget"),
+        ({"search": "morphvae", "vae_tau": -1}, "MorphVAE settings .*tau must be >= 0"),
+        ({"search": "morphvae", "vae_explore": 2}, "explore_rate must be in"),
     ],
 )
 def test_bad_settings_name_the_problem(values, match):

@@ -96,6 +96,8 @@ class Schedule:
         mi_rule: str = "paper",
     ) -> None:
         self.survivor_rule = _check_rule(survivor_rule)
+        if not float(c_star) > 0:
+            raise ValueError(f"c_star must be > 0, got {c_star}")
         self.c_star = float(c_star)
         self.mi_rule = mi.check_rule(mi_rule)
         self.trained: dict = {}  # member id -> budget trained to, across generations

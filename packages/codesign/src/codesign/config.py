@@ -11,7 +11,7 @@ import json
 import tomllib
 from dataclasses import dataclass, fields
 from pathlib import Path
-from typing import Any
+from typing import Any, NamedTuple
 
 TASKS = ("Walker-v0", "Carrier-v0", "Pusher-v0", "BridgeWalker-v0")
 SEARCHES = ("ga", "morphvae", "laser")
@@ -21,11 +21,54 @@ class ConfigError(ValueError):
     """A run setting is missing, unknown or out of range (the message names it)."""
 
 
-def _mi_rules() -> tuple[str, ...]:
-    """adacontrol's MI rules, imported when needed (it brings scipy: slow for ``--help``)."""
-    from adacontrol.mi import MI_RULES
+class ScheduleSpec(NamedTuple):
+    """A parsed ``--schedule``: its kind and, for ``fixed`` and ``fitcontrol``, its number."""
 
-    return MI_RULES
+    kind: str  # adacontrol | fixed | fitcontrol
+    value: float | None = None  # fixed: the budget C; fitcontrol: delta
+
+
+def parse_schedule(text: str) -> ScheduleSpec:
+    """``adacontrol``, ``fixed:<C>`` (C >= 1) or ``fitcontrol:<delta>`` (delta >= 0), or
+    :class:`ConfigError` naming what is wrong; the one parser of the schedule string."""
+    kind, _, arg = text.partition(":")
+    if kind == "adacontrol":
+        if arg:
+            raise ConfigError("schedule 'adacontrol' takes no argument (use --L/--U/...)")
+        return ScheduleSpec(kind)
+    if kind == "fixed":
+        if not arg.isdigit() or int(arg) < 1:
+            raise ConfigError(f"schedule {text!r}: use fixed:<C> with C >= 1")
+        return ScheduleSpec(kind, int(arg))
+    if kind == "fitcontrol":
+        try:
+            delta = float(arg)
+        except ValueError:
+            raise ConfigError(
+                f"schedule {text!r}: use fitcontrol:<delta> with delta >= 0"
+            ) from None
+        if not delta >= 0:
+            raise ConfigError(f"schedule {text!r}: delta must be >= 0")
+        return ScheduleSpec(kind, delta)
+    raise ConfigError(
+        f"unknown schedule {text!r}; use adacontrol, fixed:<C> or fitcontrol:<delta>"
+    )
+
+
+def _check_components(cfg: RunConfig) -> None:
+    """Build the schedule, the GA config and (for MorphVAE) its config from ``cfg``: each
+    package checks its own settings, and a bad one becomes one ConfigError line."""
+    from codesign.run import ga_config, make_schedule, vae_config
+
+    for what, build in (
+        (f"schedule {cfg.schedule} (--L/--U/--I/--r-thr/--c-star/--fit-*)", make_schedule),
+        ("GA settings (--population/--survival-start/--min-survivors)", ga_config),
+        ("MorphVAE settings (--vae-tau/--vae-explore)", vae_config),
+    ):
+        try:
+            build(cfg)
+        except ValueError as exc:
+            raise ConfigError(f"{what}: {exc}") from None
 
 
 @dataclass(frozen=True)
@@ -94,27 +137,7 @@ class RunConfig:
         """Raise :class:`ConfigError` naming the first bad setting; return self."""
         if self.task not in TASKS:
             raise ConfigError(f"unknown task {self.task!r}; choose one of {', '.join(TASKS)}")
-        kind, _, arg = self.schedule.partition(":")
-        if kind == "adacontrol":
-            if arg:
-                raise ConfigError("schedule 'adacontrol' takes no argument (use --L/--U/...)")
-        elif kind == "fixed":
-            if not arg.isdigit() or int(arg) < 1:
-                raise ConfigError(f"schedule {self.schedule!r}: use fixed:<C> with C >= 1")
-        elif kind == "fitcontrol":
-            try:
-                delta = float(arg)
-            except ValueError:
-                raise ConfigError(
-                    f"schedule {self.schedule!r}: use fitcontrol:<delta> with delta >= 0"
-                ) from None
-            if not delta >= 0:
-                raise ConfigError(f"schedule {self.schedule!r}: delta must be >= 0")
-        else:
-            raise ConfigError(
-                f"unknown schedule {self.schedule!r}; use adacontrol, fixed:<C> or "
-                "fitcontrol:<delta>"
-            )
+        parse_schedule(self.schedule)
         checks = [
             (self.population >= 1, f"population must be >= 1, got {self.population}"),
             (
@@ -122,53 +145,39 @@ class RunConfig:
                 f"budget ({self.budget}) must be at least the population ({self.population})"
                 " and at least 2",
             ),
-            (self.L >= 1, f"L must be >= 1, got {self.L}"),
-            (self.L <= self.U, f"L must be <= U, got L={self.L} > U={self.U}"),
-            (self.I >= 1, f"I must be >= 1, got {self.I}"),
-            (self.r_thr > 0, f"r_thr must be > 0, got {self.r_thr}"),
-            (self.c_star > 0, f"c_star must be > 0, got {self.c_star}"),
-            (self.survivor_rule in ("prefix", "evogym"), "survivor_rule: prefix or evogym"),
-            (
-                self.mi_rule in _mi_rules(),
-                f"unknown mi_rule {self.mi_rule!r}; choose one of {', '.join(_mi_rules())}",
-            ),
-            (self.fit_increment >= 1, f"fit_increment must be >= 1, got {self.fit_increment}"),
-            (
-                1 <= self.fit_min <= self.fit_max,
-                f"need 1 <= fit_min <= fit_max, got {self.fit_min}, {self.fit_max}",
-            ),
             (self.eval_interval >= 1, f"eval_interval must be >= 1, got {self.eval_interval}"),
             (self.checkpoint_every >= 1, "checkpoint_every must be >= 1"),
-            (0 <= self.survival_start <= 1, "survival_start must be in [0, 1]"),
-            (
-                1 <= self.min_survivors <= self.population,
-                f"min_survivors must be in [1, population], got {self.min_survivors}",
-            ),
             (self.reevaluate_iterations >= 1, "reevaluate_iterations must be >= 1"),
             (
                 self.search in SEARCHES,
                 f"unknown search {self.search!r}; choose one of {', '.join(SEARCHES)}",
             ),
-            (self.vae_tau >= 0, f"vae_tau must be >= 0, got {self.vae_tau}"),
-            (0 <= self.vae_explore <= 1, f"vae_explore must be in [0, 1], got {self.vae_explore}"),
             (
                 self.search != "laser" or (bool(self.llm_url) and bool(self.llm_model)),
                 "search laser needs --llm-url (an OpenAI-compatible endpoint) and --llm-model",
             ),
         ]
-        first = {"adacontrol": self.L, "fixed": int(arg) if kind == "fixed" else 0,
-                 "fitcontrol": self.fit_min}[kind]  # fmt: skip
-        checks.append(
-            (
-                first >= self.eval_interval,
-                f"the first selection happens at budget {first}, before the first learning-curve"
-                f" point (eval_interval {self.eval_interval}): lower --eval-interval",
-            )
-        )
         for ok, message in checks:
             if not ok:
                 raise ConfigError(message)
+        _check_components(self)  # what the schedule, the GA and MorphVAE check themselves
+        first, _ = self.training_range()
+        if first < self.eval_interval:
+            raise ConfigError(
+                f"the first selection happens at budget {first}, before the first learning-curve"
+                f" point (eval_interval {self.eval_interval}): lower --eval-interval"
+            )
         return self
+
+    def training_range(self) -> tuple[int, int]:
+        """The least and the most iterations the schedule trains a body to: C for
+        ``fixed:C``, L and U for AdaControl, fit_min and fit_max for FitControl."""
+        spec = parse_schedule(self.schedule)
+        if spec.kind == "fixed":
+            return int(spec.value), int(spec.value)
+        if spec.kind == "adacontrol":
+            return self.L, self.U
+        return self.fit_min, self.fit_max
 
     def to_json(self) -> str:
         return json.dumps(dataclasses.asdict(self), sort_keys=True)

@@ -17,7 +17,7 @@ import adacontrol as ac
 import learncurve as lc
 import morph_evolve as me
 from codesign import __version__
-from codesign.config import ConfigError, RunConfig
+from codesign.config import ConfigError, RunConfig, parse_schedule
 from codesign.curvetrainer import StoredTrainer
 from codesign.store import RunStore, StoreError
 from codesign.workers import WorkerError, executor
@@ -25,14 +25,14 @@ from codesign.workers import WorkerError, executor
 
 def make_schedule(cfg: RunConfig):
     """The adacontrol schedule a config names."""
-    kind, _, arg = cfg.schedule.partition(":")
+    spec = parse_schedule(cfg.schedule)
     common = {"survivor_rule": cfg.survivor_rule, "c_star": cfg.c_star, "mi_rule": cfg.mi_rule}
-    if kind == "adacontrol":
+    if spec.kind == "adacontrol":
         return ac.AdaControl(L=cfg.L, U=cfg.U, I=cfg.I, r_thr=cfg.r_thr, **common)
-    if kind == "fixed":
-        return ac.FixedSchedule(int(arg), **common)
+    if spec.kind == "fixed":
+        return ac.FixedSchedule(int(spec.value), **common)
     return ac.FitControl(
-        float(arg),
+        spec.value,
         increment=cfg.fit_increment,
         min_budget=cfg.fit_min,
         max_budget=cfg.fit_max,
@@ -46,16 +46,8 @@ def make_population(cfg: RunConfig, store: RunStore | None = None):
     if cfg.search == "morphvae":
         import morph_vae as mv
 
-        vae = mv.MorphVAEConfig(
-            population_size=cfg.population,
-            max_evaluations=cfg.budget,
-            tau=cfg.vae_tau,
-            explore_rate=cfg.vae_explore,
-            survival_start=cfg.survival_start,
-            min_survivors=cfg.min_survivors,
-        )
-        return mv.MorphVAESearch(vae, seed=cfg.seed)
-    ga = _ga_config(cfg)
+        return mv.MorphVAESearch(vae_config(cfg), seed=cfg.seed)
+    ga = ga_config(cfg)
     if cfg.search == "laser":
         import morph_laser as ml
         from codesign.llm import RecordedChat
@@ -89,10 +81,28 @@ def check_model(cfg: RunConfig) -> None:
         raise ConfigError(str(exc)) from None
 
 
-def _ga_config(cfg: RunConfig) -> me.GAConfig:
+def ga_config(cfg: RunConfig) -> me.GAConfig:
+    """The GA's settings of a config (morph-evolve validates them)."""
     return me.GAConfig(
         population_size=cfg.population,
         max_evaluations=cfg.budget,
+        survival_start=cfg.survival_start,
+        min_survivors=cfg.min_survivors,
+    )
+
+
+def vae_config(cfg: RunConfig):
+    """MorphVAE's settings of a config (morph-vae validates them); None for other searches,
+    whose runs need not have morph-vae installed."""
+    if cfg.search != "morphvae":
+        return None
+    import morph_vae as mv
+
+    return mv.MorphVAEConfig(
+        population_size=cfg.population,
+        max_evaluations=cfg.budget,
+        tau=cfg.vae_tau,
+        explore_rate=cfg.vae_explore,
         survival_start=cfg.survival_start,
         min_survivors=cfg.min_survivors,
     )

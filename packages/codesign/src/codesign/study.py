@@ -60,13 +60,7 @@ def run_work(cfg: RunConfig, reeval: plans.Reevaluation | None) -> Work:
     (training to budget C runs updates 0..C, C + 1 iterations). Every distinct body trains
     once to its budget: exactly C for ``fixed:C``; between L and U for AdaControl, between
     fit_min and fit_max for FitControl (survivors train on only up to those bounds)."""
-    kind, _, arg = cfg.schedule.partition(":")
-    if kind == "fixed":
-        low = high = int(arg)
-    elif kind == "adacontrol":
-        low, high = cfg.L, cfg.U
-    else:
-        low, high = cfg.fit_min, cfg.fit_max
+    low, high = cfg.training_range()
     extra = reevaluated_bodies(cfg, reeval) * ((reeval.iterations + 1) if reeval else 0)
     return Work(cfg.budget * (low + 1) + extra, cfg.budget * (high + 1) + extra, extra)
 

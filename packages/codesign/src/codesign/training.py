@@ -70,30 +70,20 @@ def evaluation_episode(
     ``sum_t sum_actuators |a - 1|`` of the applied (shifted, clipped) actions, the deviation
     of every actuator's target length from its rest length (cost of work's numerator).
     ``on_step(t)`` runs after the reset (t = 0) and after every step t (e.g. to grab frames)."""
-    raw, _ = env.reset(seed=0)
-    K = trainer.K
-    total, energy = np.zeros(K), np.zeros(K)
-    steps = np.zeros(K, dtype=np.int64)
-    running = np.ones(K, dtype=bool)
-    dims = np.asarray(trainer.action_dims)
-    mask = np.arange(trainer.A)[None] < dims[:, None]
-    if on_step is not None:
-        on_step(0)
+    import ppo_lite as pl
     from voxelgym.envs import ACTION_HIGH, ACTION_LOW  # physics §3.1, one definition
 
-    while running.any():
-        act = trainer.act(raw)
-        applied = np.clip(act + shift, ACTION_LOW, ACTION_HIGH)
-        raw, rew, term, trunc, _ = env.step(act)
-        energy += np.where(running, (np.abs(applied - 1.0) * mask).sum(axis=1), 0.0)
-        total += np.where(running, rew, 0.0)
-        steps += running
-        running &= ~np.logical_or(term, trunc)
-        if on_step is not None:
-            on_step(int(steps.max()))
+    mask = np.arange(trainer.A)[None] < np.asarray(trainer.action_dims)[:, None]
+    energy = np.zeros(trainer.K)
+
+    def add_energy(actions: np.ndarray, running: np.ndarray) -> None:
+        applied = np.clip(actions + shift, ACTION_LOW, ACTION_HIGH)
+        energy[:] += np.where(running, (np.abs(applied - 1.0) * mask).sum(axis=1), 0.0)
+
+    total, steps = pl.evaluation_episode(env, trainer.act, trainer.K, add_energy, on_step)
     return [
         dict(**{"return": float(total[k])}, energy=float(energy[k]), steps=int(steps[k]))
-        for k in range(K)
+        for k in range(trainer.K)
     ]
 
 

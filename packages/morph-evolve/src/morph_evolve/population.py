@@ -46,6 +46,8 @@ class GAConfig:
             )
         if not 0.0 <= self.mutation_rate <= 1.0:
             raise ValueError(f"mutation_rate must be in [0, 1], got {self.mutation_rate}")
+        if not 0.0 < self.survival_start <= 1.0:
+            raise ValueError(f"survival_start must be in (0, 1], got {self.survival_start}")
 
 
 @dataclass(frozen=True)

@@ -4,6 +4,7 @@ Takes envs through the gymnasium vector API only (no simulator dependency).
 """
 
 from ppo_lite.config import PPOConfig
+from ppo_lite.episode import evaluation_episode
 from ppo_lite.gae import gae
 from ppo_lite.running import RunningMeanStd, RunningMeanStdBatch
 from ppo_lite.toy import PointMassVectorEnv
@@ -20,5 +21,6 @@ __all__ = [
     "RunningMeanStdBatch",
     "Trainer",
     "__version__",
+    "evaluation_episode",
     "gae",
 ]

@@ -19,6 +19,7 @@ import numpy as np
 import torch
 
 from ppo_lite.config import PPOConfig
+from ppo_lite.episode import evaluation_episode
 from ppo_lite.gae import gae
 from ppo_lite.running import RunningMeanStdBatch
 
@@ -422,14 +423,7 @@ class PopulationTrainer:
     def evaluate(self) -> np.ndarray:
         """One deterministic episode per controller (Gaussian mean, frozen normalisation,
         raw rewards) on ``eval_env``; returns the K undiscounted returns."""
-        raw, _ = self.eval_env.reset(seed=0)
-        total = np.zeros(self.K)
-        running = np.ones(self.K, dtype=bool)
-        while running.any():
-            raw, rew, term, trunc, _ = self.eval_env.step(self.act(raw))
-            total += np.where(running, rew, 0.0)
-            running &= ~np.logical_or(term, trunc)
-        return total
+        return evaluation_episode(self.eval_env, self.act, self.K)[0]
 
     def act(self, raw_obs: np.ndarray) -> np.ndarray:
         """Deterministic actions (Gaussian means, padding zeroed) for one raw observation per
