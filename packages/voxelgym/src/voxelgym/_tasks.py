@@ -103,6 +103,24 @@ class Tracker:
             return r
         return rx1 - rx0
 
+    def outcome(
+        self,
+        before: tuple[float, float, float],
+        after: tuple[float, float, float],
+        unstable: bool,
+    ) -> tuple[float, bool]:
+        """The step's reward and whether the episode ends (physics §7): the task reward, minus
+        ``UNSTABLE_PENALTY`` and the end if the simulator found the step unstable, plus
+        ``GOAL_BONUS`` and the end once the robot's COM passes the task's goal x."""
+        r = self.reward(before, after)
+        terminated = bool(unstable)
+        if unstable:
+            r -= UNSTABLE_PENALTY
+        if after[0] > self.task.goal_x:
+            r += GOAL_BONUS
+            terminated = True
+        return r, terminated
+
     def info(self, unstable: bool) -> dict:
         """Extras for ``info``: robot COM, package COM (if any), whether it was unstable."""
         c = self._com[0]

@@ -86,13 +86,7 @@ class VoxelEnv(gym.Env):
         unstable = bool(self.sim.step(a[None])[0])
         obs, after, _ = self.tracker.observe_com()
         self._coms = after
-        reward = self.tracker.reward(before, after)
-        terminated = unstable
-        if unstable:
-            reward -= _tasks.UNSTABLE_PENALTY
-        if after[0] > self.task.goal_x:
-            reward += _tasks.GOAL_BONUS
-            terminated = True
+        reward, terminated = self.tracker.outcome(before, after, unstable)
         info = self.tracker.info(unstable)
         return obs.astype(np.float32), float(reward), terminated, False, info
 

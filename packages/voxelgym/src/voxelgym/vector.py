@@ -174,14 +174,8 @@ class VoxelVectorEnv(VectorEnv):
         for i in idx:
             t = self.trackers[i]
             after = (self._com[i, 0], self._com[i, 2], self._com[i, 3])
-            r = t.reward((before[i, 0], before[i, 2], before[i, 3]), after)
-            if unstable[i]:
-                r -= _tasks.UNSTABLE_PENALTY
-                terminated[i] = True
-            if after[0] > t.task.goal_x:
-                r += _tasks.GOAL_BONUS
-                terminated[i] = True
-            rewards[i] = r
+            coms = (before[i, 0], before[i, 2], before[i, 3])
+            rewards[i], terminated[i] = t.outcome(coms, after, bool(unstable[i]))
         self._elapsed[stepping] += 1
         truncated[stepping] = (self._elapsed[stepping] >= self.max_episode_steps) & ~terminated[
             stepping
