@@ -127,6 +127,8 @@ def test_reevaluate_measures_true_potential_and_resumes(tmp_path):
     rows = table(db, "SELECT body_id, iterations, fitness, potential FROM reevaluations")
     assert len(rows) == 2
     assert all(r[1] == 6 for r in rows)
+    for line, (body, _, best, _) in zip(sorted(lines), sorted(rows), strict=True):
+        assert line.startswith(f"body {body}: true potential {best:.4f} (best return in 6 ")
     curves = table(db, "SELECT DISTINCT body_id FROM curve_points WHERE kind = 'reeval'")
     assert sorted(c[0] for c in curves) == sorted(r[0] for r in rows)
     before = exports(folder)

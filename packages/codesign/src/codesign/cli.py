@@ -240,11 +240,17 @@ def reevaluate(folder, iterations, top, all_bodies, body_ids, workers, quiet, lo
         _fail(exc)
     except KeyboardInterrupt:
         _interrupted(folder)
+    within = f" in {iterations} iterations" if iterations else ""
     for r in rows:
-        click.echo(
-            f"body {r['body_id']}: fitness {r['fitness']:.4f}, true potential A "
-            f"{r['potential']:.4f}, alpha {r['alpha']:.4g} ({r['status']})"
+        click.echo(  # the true potential is the best return; A is the curve fit's ceiling
+            f"body {r['body_id']}: true potential {r['fitness']:.4f} (best return{within}); "
+            f"curve fit A {r['potential']:.4g}, alpha "
+            f"{r['alpha']:.4g} ({r['status']}{_FIT_NOTE.get(r['status'], '')})"
         )
+
+
+# what a fit status says about A (learncurve's statuses): only ok / declining identify it
+_FIT_NOTE = {"linear": ": curve still rising, A not identified", "saturated": ": flat curve"}
 
 
 @main.command()
