@@ -37,6 +37,20 @@ def planted_curve(peak: float, alpha: float, budget: int) -> list[tuple[int, flo
     return [(c, float(scale * np.tanh(alpha * c / C_STAR))) for c in range(budget + 1)]
 
 
+def planted_stats(body: int, budget: int) -> list[dict]:
+    """PPO diagnostics of iterations 0..budget whose largest approx KL is ``kl_of(body)``."""
+    return [
+        {"iteration": it, "policy_loss": -0.01, "value_loss": 1.0 / (it + 1), "entropy": 5.0,
+         "approx_kl": kl_of(body) * (it + 1) / (budget + 1), "clip_fraction": 0.1,
+         "explained_variance": it / budget}
+        for it in range(budget + 1)
+    ]  # fmt: skip
+
+
+def kl_of(body: int) -> float:
+    return 0.001 * (1 + body % 7)
+
+
 def make_run(
     folder: Path,
     generations: list[dict],
@@ -115,6 +129,7 @@ def make_run(
             alpha = (reeval_alpha or {}).get(b, 1.0)
             strong.append({"body_id": b, "budget": REEVAL_BUDGET, "file": path,
                            "curve": planted_curve(v, alpha, REEVAL_BUDGET),
+                           "stats": planted_stats(b, REEVAL_BUDGET),
                            "episode": {"return": v, "energy": 5.0, "steps": 500}})  # fmt: skip
         store.commit_training("reeval", strong)
         store.commit_reevaluations(

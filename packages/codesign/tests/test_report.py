@@ -6,7 +6,7 @@ import numpy as np
 from click.testing import CliRunner
 from helpers import TINY, codesign
 from PIL import Image
-from synthetic import make_run
+from synthetic import kl_of, make_run
 from test_analysis import one_generation
 
 from codesign.cli import main
@@ -21,6 +21,7 @@ FIGURES = {
     "diversity.png",
     "mi_vs_cow.png",
     "threshold_sweep.png",
+    "ppo_diagnostics.png",
 }
 
 
@@ -70,6 +71,25 @@ def test_report_writes_every_figure_and_the_numbers(tmp_path):
     assert "Convergence iterations (the paper's Table 1)" in md
     assert "compute to converge" in md
     assert "± " in md
+
+
+def test_ppo_diagnostics_are_those_of_the_best_bodies(tmp_path):
+    """The diagnostics section lists the five best bodies by true potential, best first, with
+    the largest approx KL of their strong-control training."""
+    from codesign import analysis as an
+    from codesign import report
+
+    folders = studies(tmp_path)
+    runs = [an.load(f) for f in folders]
+    ranked = sorted(
+        ((r.true_potential(b), r, b) for r in runs for b in r.reeval), key=lambda t: -t[0]
+    )
+    sec = report.training_diagnostics(runs, report.Place(tmp_path))
+    rows = [line.split(" | ") for line in sec.body.splitlines()[2:]]
+    assert len(rows) == 5
+    for row, (_, r, b) in zip(rows, ranked[:5], strict=True):
+        assert row[0].endswith(f"body {b} ({r.config.schedule}, seed {r.config.seed})")
+        assert float(row[2]) == float(f"{kl_of(b):.3g}")
 
 
 def test_report_says_what_is_missing(tmp_path):

@@ -44,6 +44,7 @@ class RunData:
     episodes: list[dict]
     reeval: dict[int, dict]
     final: dict[int, dict] = field(default_factory=dict)  # last evaluation row per body
+    ppo: dict[str, dict[int, list]] = field(default_factory=dict)  # kind -> body -> stat rows
     mi_rule: str = DEFAULT_MI_RULE  # how the report fits and averages MI (adacontrol.mi)
     _mi: dict[int, float] = field(default_factory=dict, repr=False)
 
@@ -72,6 +73,12 @@ class RunData:
         arr = np.array(pts, float).reshape(-1, 2)
         return arr[:, 0], arr[:, 1]
 
+    def training_stats(self, body: int) -> list[dict]:
+        """PPO's diagnostics per iteration for the training :meth:`curve` comes from."""
+        if self.reeval_curves.get(body):
+            return self.ppo.get("reeval", {}).get(body, [])
+        return self.ppo.get("run", {}).get(body, [])
+
     def mi(self, body: int) -> float:
         """Alpha of :meth:`curve` under the report's MI rule (NaN when it determines none)."""
         if body not in self._mi:
@@ -95,6 +102,9 @@ def load(folder, mi_rule: str = DEFAULT_MI_RULE) -> RunData:
             reeval=s.reevaluations(),
             mi_rule=ac.mi.check_rule(mi_rule),
         )
+        for kind in ("run", "reeval"):
+            for row in s.ppo_stats(kind):
+                data.ppo.setdefault(kind, {}).setdefault(row["body_id"], []).append(row)
     for row in data.evaluations:
         data.final[row["body_id"]] = row
     return data

@@ -321,6 +321,50 @@ def best_curves(runs, groups, colors, out) -> Section:
     return sec
 
 
+PPO_PANELS = (
+    ("approx_kl", "approx KL"),
+    ("clip_fraction", "clip fraction"),
+    ("entropy", "entropy"),
+    ("explained_variance", "explained variance"),
+)
+
+
+def training_diagnostics(runs, out, n_best: int = 5) -> Section:
+    """PPO's diagnostics over the training of the best bodies (their strong-control training
+    when re-evaluated): a PPO that stopped learning shows here before it shows in returns."""
+    chosen, measure = an.high_performers(runs, top=1.0)
+    chosen = [(r, b) for r, b in chosen if r.training_stats(b)][:n_best]
+    sec = Section(
+        "PPO diagnostics of the best bodies",
+        f"The {len(chosen)} best bodies by {measure}: approximate KL of each iteration's "
+        "updates, share of clipped ratios, policy entropy and explained variance of the "
+        "value function, against PPO iteration (strong-control training when re-evaluated).",
+    )
+    if not chosen:
+        sec.missing = "no PPO diagnostics stored (runs made before codesign stored them)"
+        return sec
+    plt = _plt()
+    fig, axes = plt.subplots(1, len(PPO_PANELS), figsize=(13, 3.2))
+    cmap = plt.get_cmap("tab10")
+    rows = []
+    for i, (r, b) in enumerate(chosen):
+        stats = r.training_stats(b)
+        it = np.array([s["iteration"] for s in stats], float)
+        label = f"body {b} ({r.config.schedule}, seed {r.config.seed})"
+        for ax, (name, title) in zip(axes, PPO_PANELS, strict=True):
+            ax.plot(it, [s[name] for s in stats], color=cmap(i % 10), label=label, lw=1)
+            ax.set(title=title, xlabel="PPO iteration")
+        last = stats[-1]
+        rows.append([label, len(stats), _fmt(max(s["approx_kl"] for s in stats)),
+                     *(_fmt(last[name]) for name, _ in PPO_PANELS)])  # fmt: skip
+    _legend(axes[-1], len(chosen))
+    sec.image = _save(fig, out, "ppo_diagnostics.png")
+    sec.body = _table(
+        ["body", "iterations", "max approx KL", *(f"last {t}" for _, t in PPO_PANELS)], rows
+    )
+    return sec
+
+
 def diversity(runs, groups, colors, out) -> Section:
     d = an.high_performer_diversity(runs)
     sec = Section(
@@ -518,6 +562,7 @@ def task_sections(runs, out: Place) -> list[Section]:
         threshold_sweep(runs, groups, colors, out),
         cost_tables(runs, groups),
         cow(runs, groups, colors, out),
+        training_diagnostics(runs, out),
     ]
 
 
