@@ -39,7 +39,7 @@ def _prepare_engine(quiet: bool) -> None:
 
     if engine.cached_kernels() > 0:
         return
-    text = "compiling the engine (first run only, about a minute)"
+    text = "compiling the engine (first run only, about two minutes)"
     if quiet:
         engine.warm_up()
     elif sys.stderr.isatty():
@@ -489,7 +489,7 @@ def _print_estimate(plan, workers, quiet, statuses=None) -> float:
             task,
             on_measure=lambda t: click.echo(
                 f"measuring this machine's training speed on {t} (the first time also compiles"
-                " the engine, about a minute)...",
+                " the engine, about two minutes)...",
                 err=True,
             ),
         )
