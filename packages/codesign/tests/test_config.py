@@ -36,9 +36,9 @@ def test_presets_are_valid(name):
         ({"schedule": "fixed:10", "eval_interval": 50}, "budget 10, before the first"),
         ({"c_star": 0}, "c_star must be > 0"),
         ({"survival_start": 0}, r"GA settings .*survival_start must be in \(0, 1\]"),
-        ({"schedule": "fitcontrol:0.1", "fit_min": 900, "fit_max": 800}, "min_budget"),
-        ({"search": "morphvae", "vae_tau": -1}, "MorphVAE settings .*tau must be >= 0"),
-        ({"search": "morphvae", "vae_explore": 2}, "explore_rate must be in"),
+        ({"schedule": "fitcontrol:0.1", "fit_min": 900, "fit_max": 800}, "fit_min <= fit_max"),
+        ({"search": "morphvae", "vae_tau": -1}, "MorphVAE settings .*vae_tau must be >= 0"),
+        ({"search": "morphvae", "vae_explore": 2}, r"vae_explore must be in \[0, 1\]"),
     ],
 )
 def test_bad_settings_name_the_problem(values, match):

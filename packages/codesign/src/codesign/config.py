@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import dataclasses
 import json
+import re
 import tomllib
 from dataclasses import dataclass, fields
 from pathlib import Path
@@ -68,7 +69,20 @@ def _check_components(cfg: RunConfig) -> None:
         try:
             build(cfg)
         except ValueError as exc:
-            raise ConfigError(f"{what}: {exc}") from None
+            message = re.sub(r"\b\w+\b", lambda m: _SETTING.get(m[0], m[0]), str(exc))
+            raise ConfigError(f"{what}: {message}") from None
+
+
+# the packages' parameter names -> the run settings (and CLI options) they come from
+_SETTING = {
+    "population_size": "population",
+    "max_evaluations": "budget",
+    "increment": "fit_increment",
+    "min_budget": "fit_min",
+    "max_budget": "fit_max",
+    "tau": "vae_tau",
+    "explore_rate": "vae_explore",
+}
 
 
 @dataclass(frozen=True)
