@@ -297,80 +297,81 @@ def _check_world(objects: list) -> None:
     _check_overlaps(objects)
 
 
+def _occupied(grid: np.ndarray):
+    """The non-empty cells of a grid as (row, column, material), row by row from the top."""
+    h, w = grid.shape
+    for r in range(h):
+        for c in range(w):
+            if grid[r, c] != K.EMPTY:
+                yield r, c, grid[r, c]
+
+
 def _points_and_sides(obj: WorldObject, linked: _Linked, parts: _Parts) -> tuple[dict, dict]:
     """First pass over an object's cells (physics §2.3): corner points, shared with glued
     neighbours, and side springs (top shared with the cell above, left with the cell to the
     left). Returns each cell's corners (TL, TR, BL, BR) and sides (top, right, bottom, left)."""
     grid = obj.structure
-    h, w = grid.shape
+    h = grid.shape[0]
     sx = obj.x * K.CELL
     top = obj.y * K.CELL + h * K.CELL
     corner: dict[tuple[int, int], list[int]] = {}
     side: dict[tuple[int, int], list[int]] = {}
-    for r in range(h):
-        for c in range(w):
-            if grid[r, c] == K.EMPTY:
-                continue
-            left, right = sx + c * K.CELL, sx + (c + 1) * K.CELL
-            ytop, ybot = top - r * K.CELL, top - (r + 1) * K.CELL
-            up, lf = linked(r, c, r - 1, c), linked(r, c, r, c - 1)
-            # TL: up.BL, then left.TR, then the upper-left cell's BR via a diagonal link
-            tl = None
-            if up:
-                tl = corner[(r - 1, c)][BL]
-            if lf:
-                tl = corner[(r, c - 1)][TR]
-            if (up and linked(r - 1, c, r - 1, c - 1)) or (lf and linked(r, c - 1, r - 1, c - 1)):
-                tl = corner[(r - 1, c - 1)][BR]
-            # TR: up.BR, then the upper-right cell's BL via "up then right" / "right then up"
-            tr = None
-            if up:
-                tr = corner[(r - 1, c)][BR]
-            rt = linked(r, c, r, c + 1)
-            if (up and linked(r - 1, c, r - 1, c + 1)) or (rt and linked(r, c + 1, r - 1, c + 1)):
-                tr = corner[(r - 1, c + 1)][BL]
-            bl = corner[(r, c - 1)][BR] if lf else None
-            ids = []
-            for ref, xy in (
-                (tl, (left, ytop)),
-                (tr, (right, ytop)),
-                (bl, (left, ybot)),
-                (None, (right, ybot)),
-            ):
-                ids.append(parts.point(xy) if ref is None else ref)
-            corner[(r, c)] = ids
-            if grid[r, c] == K.FIXED:
-                for i in ids:
-                    parts.fixed[i] = True
-            s_top = side[(r - 1, c)][BOTTOM] if up else parts.side(ids[TL], ids[TR])
-            s_bot = parts.side(ids[BL], ids[BR])
-            s_left = side[(r, c - 1)][RIGHT] if lf else parts.side(ids[TL], ids[BL])
-            s_right = parts.side(ids[TR], ids[BR])
-            side[(r, c)] = [s_top, s_right, s_bot, s_left]
+    for r, c, m in _occupied(grid):
+        left, right = sx + c * K.CELL, sx + (c + 1) * K.CELL
+        ytop, ybot = top - r * K.CELL, top - (r + 1) * K.CELL
+        up, lf = linked(r, c, r - 1, c), linked(r, c, r, c - 1)
+        # TL: up.BL, then left.TR, then the upper-left cell's BR via a diagonal link
+        tl = None
+        if up:
+            tl = corner[(r - 1, c)][BL]
+        if lf:
+            tl = corner[(r, c - 1)][TR]
+        if (up and linked(r - 1, c, r - 1, c - 1)) or (lf and linked(r, c - 1, r - 1, c - 1)):
+            tl = corner[(r - 1, c - 1)][BR]
+        # TR: up.BR, then the upper-right cell's BL via "up then right" / "right then up"
+        tr = None
+        if up:
+            tr = corner[(r - 1, c)][BR]
+        rt = linked(r, c, r, c + 1)
+        if (up and linked(r - 1, c, r - 1, c + 1)) or (rt and linked(r, c + 1, r - 1, c + 1)):
+            tr = corner[(r - 1, c + 1)][BL]
+        bl = corner[(r, c - 1)][BR] if lf else None
+        ids = []
+        for ref, xy in (
+            (tl, (left, ytop)),
+            (tr, (right, ytop)),
+            (bl, (left, ybot)),
+            (None, (right, ybot)),
+        ):
+            ids.append(parts.point(xy) if ref is None else ref)
+        corner[(r, c)] = ids
+        if m == K.FIXED:
+            for i in ids:
+                parts.fixed[i] = True
+        s_top = side[(r - 1, c)][BOTTOM] if up else parts.side(ids[TL], ids[TR])
+        s_bot = parts.side(ids[BL], ids[BR])
+        s_left = side[(r, c - 1)][RIGHT] if lf else parts.side(ids[TL], ids[BL])
+        s_right = parts.side(ids[TR], ids[BR])
+        side[(r, c)] = [s_top, s_right, s_bot, s_left]
     return corner, side
 
 
 def _diagonals(grid: np.ndarray, corner: dict, side: dict, parts: _Parts) -> None:
     """Second pass: each cell's two diagonal springs, and its sides' stiffness by material
     (physics §2.4; rigid and fixed cells keep the rigid side stiffness)."""
-    h, w = grid.shape
-    for r in range(h):
-        for c in range(w):
-            m = grid[r, c]
-            if m == K.EMPTY:
-                continue
-            tl, tr, bl, br = corner[(r, c)]
-            if m in (K.RIGID, K.FIXED):
-                kd, ks = K.K_RIGID_DIAG, None
-            elif m == K.SOFT:
-                kd, ks = K.K_SOFT_DIAG, K.K_SOFT_SIDE
-            else:
-                kd, ks = K.K_ACT_DIAG, K.K_ACT_SIDE
-            parts.springs.append([tr, bl, K.DIAG_REST, kd])
-            parts.springs.append([tl, br, K.DIAG_REST, kd])
-            if ks is not None:
-                for s in side[(r, c)]:
-                    parts.springs[s][3] = ks
+    for r, c, m in _occupied(grid):
+        tl, tr, bl, br = corner[(r, c)]
+        if m in (K.RIGID, K.FIXED):
+            kd, ks = K.K_RIGID_DIAG, None
+        elif m == K.SOFT:
+            kd, ks = K.K_SOFT_DIAG, K.K_SOFT_SIDE
+        else:
+            kd, ks = K.K_ACT_DIAG, K.K_ACT_SIDE
+        parts.springs.append([tr, bl, K.DIAG_REST, kd])
+        parts.springs.append([tl, br, K.DIAG_REST, kd])
+        if ks is not None:
+            for s in side[(r, c)]:
+                parts.springs[s][3] = ks
 
 
 def _cells(
@@ -378,29 +379,24 @@ def _cells(
 ) -> None:
     """Third pass: the cells in row-major order with their surface flags (a side without a
     glued neighbour) and the two springs each actuator drives (physics §4)."""
-    h, w = grid.shape
-    for r in range(h):
-        for c in range(w):
-            m = grid[r, c]
-            if m == K.EMPTY:
-                continue
-            surf = [
-                not linked(r, c, r - 1, c),
-                not linked(r, c, r, c + 1),
-                not linked(r, c, r + 1, c),
-                not linked(r, c, r, c - 1),
-            ]
-            cells = parts.cells
-            cells["mat"].append(int(m))
-            cells["obj"].append(oi)
-            cells["rc"].append((r, c))
-            cells["corners"].append(tuple(corner[(r, c)]))
-            cells["sides"].append(side[(r, c)])
-            cells["surf"].append(surf)
-            if m == K.H_ACT:
-                parts.act_springs.append((side[(r, c)][TOP], side[(r, c)][BOTTOM]))
-            elif m == K.V_ACT:
-                parts.act_springs.append((side[(r, c)][LEFT], side[(r, c)][RIGHT]))
+    for r, c, m in _occupied(grid):
+        surf = [
+            not linked(r, c, r - 1, c),
+            not linked(r, c, r, c + 1),
+            not linked(r, c, r + 1, c),
+            not linked(r, c, r, c - 1),
+        ]
+        cells = parts.cells
+        cells["mat"].append(int(m))
+        cells["obj"].append(oi)
+        cells["rc"].append((r, c))
+        cells["corners"].append(tuple(corner[(r, c)]))
+        cells["sides"].append(side[(r, c)])
+        cells["surf"].append(surf)
+        if m == K.H_ACT:
+            parts.act_springs.append((side[(r, c)][TOP], side[(r, c)][BOTTOM]))
+        elif m == K.V_ACT:
+            parts.act_springs.append((side[(r, c)][LEFT], side[(r, c)][RIGHT]))
 
 
 def _side_ends(corners: np.ndarray, surface: np.ndarray) -> np.ndarray:
