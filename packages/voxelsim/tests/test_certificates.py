@@ -55,7 +55,7 @@ def test_a_certified_corner_stays_outside_under_every_allowed_motion(corners, po
         pp = p + v[:2]
         u, w = q[3] - pp, q[0] - pp
         signs.add(np.sign(u[0] * w[1] - u[1] * w[0]))
-        assert not inside(pp[0], pp[1], *q[0], *q[1], *q[2], *q[3], *_box(q))
+        assert not inside(pp[0], pp[1], *q[0], *q[1], *q[2], *q[3])
     assert len(signs) == 1
     assert 0.0 not in signs
 
@@ -100,7 +100,7 @@ def test_collinear_corner_is_never_certified():
     quad = np.array([[0.1, 0.1], [0.2, 0.1], [0.1, 0.0], [0.2, 0.0]])  # TL TR BL BR
     p = (0.0, 0.2)  # on the line through TL and BR, up-left of the cell
     x0, x1, y0, y1 = _box(quad)
-    assert inside(*p, *quad[0], *quad[1], *quad[2], *quad[3], x0, x1, y0, y1)
+    assert inside(*p, *quad[0], *quad[1], *quad[2], *quad[3])
     assert not stays_outside(*p, *quad[0], *quad[3], x0, x1, y0, y1, 1e-6)
 
 
@@ -128,7 +128,7 @@ def test_an_open_corner_can_only_pass_through_c_zero(corners, t, off, D, seed):
         pp = p + v[:2]
         (tlx, tly), (brx, bry) = q[0] - pp, q[3] - pp
         c_zero = brx * tly - bry * tlx == 0.0
-        assert inside(pp[0], pp[1], *q[0], *q[1], *q[2], *q[3], *_box(q)) == c_zero
+        assert inside(pp[0], pp[1], *q[0], *q[1], *q[2], *q[3]) == c_zero
 
 
 def test_a_collinear_open_corner_sends_its_pair_to_the_narrow_phase():

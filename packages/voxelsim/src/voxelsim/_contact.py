@@ -166,7 +166,7 @@ def narrow(arrays, w, buf, n, until0, dmin):
             if p == r0 or p == r1 or p == r2 or p == r3:  # noqa: SIM109 (scalar compares in numba)
                 continue
             px, py = pos[p, 0], pos[p, 1]
-            if not inside(px, py, tlx, tly, trx, try_, blx, bly, brx, bry, x0, x1, y0, y1):
+            if not inside(px, py, tlx, tly, trx, try_, blx, bly, brx, bry):
                 if sure:
                     sure, nc, dc = certificates.add_corner(
                         pos,

@@ -63,19 +63,16 @@ def quirk_c(px, py, tlx, tly, brx, bry):
 
 
 @jit
-def inside(px, py, tlx, tly, trx, try_, blx, bly, brx, bry, x0, x1, y0, y1):
+def inside(px, py, tlx, tly, trx, try_, blx, bly, brx, bry):
     """Point-in-cell test of physics §5.3 (two triangles, boundaries inside).
 
     ``c = cross(BR, TL) == 0`` passes the first triangle test whatever ``a`` and ``b`` are (an
-    EvoGym quirk kept on purpose), so it is decided first; otherwise the point lies in one of
-    the closed triangles only if it lies in the cell's closed bounding box ``[x0, x1] x [y0,
-    y1]``, which rejects most points with four comparisons before the other cross products.
+    EvoGym quirk kept on purpose), so it is decided first. (A bounding-box rejection before
+    the cross products measured within noise in the 3 % audit and was removed.)
     """
     c = quirk_c(px, py, tlx, tly, brx, bry)
     if c == 0.0:
         return True
-    if px < x0 or px > x1 or py < y0 or py > y1:
-        return False
     tlx, tly, brx, bry = tlx - px, tly - py, brx - px, bry - py
     trx, try_ = trx - px, try_ - py
     a = tlx * try_ - tly * trx
