@@ -175,7 +175,9 @@ def main() -> None:
         ratios = sorted(t / b for b, t in zip(base, this, strict=True))
         q1, q2, q3 = statistics.quantiles(ratios, n=4) if len(ratios) > 1 else ratios * 3
         mb, mt = statistics.median(base), statistics.median(this)
-        print(f"{case:<34}{mb:>11,.0f}{mt:>11,.0f}{mt / mb:>10.3f}  {q2:.3f} [{q1:.3f}, {q3:.3f}]")
+        fmt = ",.0f" if mb >= 100 else ".3f"
+        spread = f"{q2:.3f} [{q1:.3f}, {q3:.3f}]"
+        print(f"{case:<34}{mb:>11{fmt}}{mt:>11{fmt}}{mt / mb:>10.3f}  {spread}")
 
 
 if __name__ == "__main__":
