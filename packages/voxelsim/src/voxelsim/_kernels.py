@@ -264,7 +264,8 @@ def _contacts(bundles, w, prof, t):
 @jit_inline
 def _track(dyn, pos, arrays, w, velocities, prof, t):
     """End a substep of world ``w`` after its projection: true velocities (physics §3.2 step 5;
-    unless ``velocities`` is False: the lanes' projection made them), motion tracking for the pair
+    unless
+    ``velocities`` is False: the lanes' projection made them), motion tracking for the pair
     list and the certificates (``arrays``: TrackArrays). Returns (True if a new certificate
     epoch must start, t)."""
     u, pos_last, ref_pos, cert_pos = arrays.u, arrays.pos_last, arrays.ref_pos, arrays.cert_pos
@@ -419,7 +420,7 @@ def _step_lanes(topo, st, g, actions, active, unstable):
     )
     bundles = _bind(topo, st)
     w_pt, dyn_surf, w_dsurf, list_ok = topo.w_pt, topo.dyn_surf, topo.w_dsurf, st.list_ok
-    planed = st.g_plane[g]
+    planed, in_lanes = st.g_plane[g], topo.g_lproj[g]
     t = _share(prof, ws, live, n_live, _STEP, t)
     for _ in range(K.SUBSTEPS):
         for lane in range(NL):
@@ -432,16 +433,24 @@ def _step_lanes(topo, st, g, actions, active, unstable):
                 build_pairs(topo, st, w)
             t = _lap(prof, w, _LIST, t)
             unst[lane], t = _contacts(bundles, w, prof, t)
-        planed = _lanes.rk4(LS, LR, LG, lsp, dyn_pts, d0, dfixed, pos, coll, planed)
+        planed = _lanes.rk4(
+            LS, LR, LG, lsp, dyn_pts, d0, dfixed, live, pos, coll, planed, in_lanes
+        )
         t = _share(prof, ws, live, n_live, _RK4, t)
-        _lanes.project(LS, proj, dyn_pts, d0, dfixed, live, pos, st.u, st.pos_last)
+        if in_lanes:
+            _lanes.project(LS, proj, dyn_pts, d0, dfixed, live, pos, st.u, st.pos_last)
+        else:  # a group too big for the L1 cache: projection per world
+            for lane in range(NL):
+                if live[lane]:
+                    view = _dynamics.views(topo, st, ws[lane])
+                    _dynamics.project(view, topo.fixed, pos, st.delta)
         t = _share(prof, ws, live, n_live, _PROJECT, t)
         for lane in range(NL):
             if not live[lane]:
                 continue
             w = ws[lane]
             dyn = dyn_pts[w_dyn[w] : w_dyn[w + 1]]
-            renew, t = _track(dyn, pos, bundles.track, w, False, prof, t)
+            renew, t = _track(dyn, pos, bundles.track, w, not in_lanes, prof, t)
             if renew:
                 certificates.new_epoch(topo, st, w)
             t = _lap(prof, w, _VEL, t)
