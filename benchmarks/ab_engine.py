@@ -75,6 +75,8 @@ def worktree(rev: str) -> Path:
     path = Path(tempfile.gettempdir()) / f"voxelsim-ab-{sha[:12]}"
     if not path.exists():
         print(f"checking out {rev} ({sha[:12]}) at {path}", flush=True)
+        # a registered worktree whose folder was deleted (a cleaned /tmp) blocks a new one
+        subprocess.run(["git", "worktree", "prune"], cwd=ROOT, check=True, capture_output=True)
         subprocess.run(
             ["git", "worktree", "add", "--detach", str(path), sha],
             cwd=ROOT,
