@@ -93,7 +93,7 @@ def ga_config(cfg: RunConfig) -> me.GAConfig:
 
 def vae_config(cfg: RunConfig):
     """MorphVAE's settings of a config (morph-vae validates them); None for other searches,
-    whose runs need not have morph-vae installed."""
+    so that validating their configs does not import morph-vae (and torch with it)."""
     if cfg.search != "morphvae":
         return None
     import morph_vae as mv

@@ -264,8 +264,7 @@ def _contacts(bundles, w, prof, t):
 @jit_inline
 def _track(dyn, pos, arrays, w, velocities, prof, t):
     """End a substep of world ``w`` after its projection: true velocities (physics §3.2 step 5;
-    unless
-    ``velocities`` is False: the lanes' projection made them), motion tracking for the pair
+    unless ``velocities`` is False: the lanes' projection made them), motion tracking for the pair
     list and the certificates (``arrays``: TrackArrays). Returns (True if a new certificate
     epoch must start, t)."""
     u, pos_last, ref_pos, cert_pos = arrays.u, arrays.pos_last, arrays.ref_pos, arrays.cert_pos
@@ -359,7 +358,8 @@ def _share(prof, ws, live, n_live, phase, t):
 @jit
 def _step_lanes(topo, st, g, actions, active, unstable):
     """One env step of the worlds of lane group ``g`` (identical topologies, voxelsim._lanes):
-    each world's contact phase and projection run alone, the group's RK4 in lanes. Every
+    each world's contact phase runs alone, the group's RK4 in lanes, and so does its projection
+    unless the group is too large for the L1 cache (``Topology.g_lproj``). Every
     world gets the numbers ``_step_world`` would give it; ``unstable`` gets the verdicts."""
     prof = st.prof
     t = cycle_counter() if PROFILE else np.uint64(0)
