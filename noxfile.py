@@ -29,13 +29,6 @@ if "PIP_FIND_LINKS" in os.environ:
 nox.options.sessions = ["lint", "tests", "isolated", "integration", "ray"]
 nox.options.error_on_missing_interpreters = True
 
-# Test files run in parallel on up to four cores (pytest-xdist; a file's tests stay together,
-# so its module fixtures are built once). Serial, CI came within a minute of its 30-minute
-# limit: the engine's profiling-build test and codesign's kill -9 tests take minutes each.
-# (The ray session's tests are one file sharing one Ray instance: they stay serial.)
-PYTEST_PARALLEL = ("-n", str(min(4, os.cpu_count() or 1)), "--dist", "loadfile")
-XDIST = ("pytest-xdist", "execnet")
-
 
 def _project(package: str) -> dict:
     with open(ROOT / "packages" / package / "pyproject.toml", "rb") as f:
@@ -99,8 +92,7 @@ def lint(session: nox.Session) -> None:
 def tests(session: nox.Session, package: str) -> None:
     """One package's tests in its own virtualenv with only its declared dependencies."""
     install_packages(session, [package], extras="test")
-    session.install("-c", CONSTRAINTS, *XDIST)
-    session.run("pytest", f"packages/{package}/tests", *PYTEST_PARALLEL, *session.posargs)
+    session.run("pytest", f"packages/{package}/tests", *session.posargs)
 
 
 ISOLATION_CHECK = """
@@ -130,8 +122,7 @@ def isolated(session: nox.Session) -> None:
 def integration(session: nox.Session) -> None:
     """Cross-package tests in tests/: repository layout, README examples, examples/."""
     install_packages(session, PACKAGES, extras="test", editable=True)
-    session.install("-c", CONSTRAINTS, *XDIST)
-    session.run("pytest", "tests", *PYTEST_PARALLEL, *session.posargs)
+    session.run("pytest", "tests", *session.posargs)
 
 
 @nox.session
