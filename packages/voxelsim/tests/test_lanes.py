@@ -74,6 +74,7 @@ def test_identical_worlds_are_grouped_in_lanes_and_pairs_are_not() -> None:
 def test_lane_groups_equal_worlds_stepped_alone(kind, seed, copies):
     """Small worlds cover the y < 0 plane, fixed anchors and boxes; a fifth copy runs alone."""
     world = small_world(kind, random_body(seed, (3, 3)))
+    assert vs.Simulator([world] * copies)._topo.g_lproj.any()  # projected in the lanes
     _lockstep([world] * copies, 25, seed)
 
 
@@ -92,8 +93,11 @@ def test_lanes_on_the_y0_plane_equal_worlds_stepped_alone() -> None:
 @settings(max_examples=1, deadline=None)
 @given(seed=seeds)
 def test_task_world_lanes_with_masks_equal_worlds_stepped_alone(task, seed):
-    """Four envs of one body on a task world, some of them idle in each call."""
+    """Four envs of one body on a task world, some of them idle in each call; BridgeWalker's
+    group is too big to project in its lanes (``_pack.LANE_PROJECT_BYTES``), the others do."""
     world = vs.worlds.TASK_WORLDS[task](random_body(seed))
+    if task == "BridgeWalker-v0":
+        assert not vs.Simulator([world] * NL)._topo.g_lproj.any()
     _lockstep([world] * NL, 40, seed, p_active=0.7)
 
 

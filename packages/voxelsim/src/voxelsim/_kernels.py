@@ -4,9 +4,9 @@ Each world's arithmetic is exactly the operation order of docs/physics.md §3.2 
 fastmath), so its numbers are the same whether it is stepped alone, in a batch, or in a lane
 group: ``step_batch`` runs step groups in a ``prange`` loop, a lone world through
 ``_step_world`` and three or four worlds of one topology through ``_step_lanes``, whose RK4
-and projection run in packed instructions across the worlds (``voxelsim._lanes``) while
-contacts run per world through the same phase helpers. Python never enters the
-per-substep path.
+and (for groups that fit the L1 cache) projection run in packed instructions across the
+worlds (``voxelsim._lanes``) while contacts run per world through the same phase helpers.
+Python never enters the per-substep path.
 
 The phases live in their own modules: ``_broad`` (which cell pairs overlap), ``_contact`` (the
 contact response), ``_certificates`` (which pairs cannot touch for a while), ``_dynamics``
@@ -358,7 +358,8 @@ def _share(prof, ws, live, n_live, phase, t):
 @jit
 def _step_lanes(topo, st, g, actions, active, unstable):
     """One env step of the worlds of lane group ``g`` (identical topologies, voxelsim._lanes):
-    each world's contact phase runs alone, the group's RK4 and projection in lanes. Every
+    each world's contact phase runs alone, the group's RK4 in lanes, and so does its projection
+    unless the group is too large for the L1 cache (``Topology.g_lproj``). Every
     world gets the numbers ``_step_world`` would give it; ``unstable`` gets the verdicts."""
     prof = st.prof
     t = cycle_counter() if PROFILE else np.uint64(0)
@@ -419,7 +420,7 @@ def _step_lanes(topo, st, g, actions, active, unstable):
     )
     bundles = _bind(topo, st)
     w_pt, dyn_surf, w_dsurf, list_ok = topo.w_pt, topo.dyn_surf, topo.w_dsurf, st.list_ok
-    planed = st.g_plane[g]
+    planed, in_lanes = st.g_plane[g], topo.g_lproj[g]
     t = _share(prof, ws, live, n_live, _STEP, t)
     for _ in range(K.SUBSTEPS):
         for lane in range(NL):
@@ -432,16 +433,24 @@ def _step_lanes(topo, st, g, actions, active, unstable):
                 build_pairs(topo, st, w)
             t = _lap(prof, w, _LIST, t)
             unst[lane], t = _contacts(bundles, w, prof, t)
-        planed = _lanes.rk4(LS, LR, LG, lsp, dyn_pts, d0, dfixed, pos, coll, planed)
+        planed = _lanes.rk4(
+            LS, LR, LG, lsp, dyn_pts, d0, dfixed, live, pos, coll, planed, in_lanes
+        )
         t = _share(prof, ws, live, n_live, _RK4, t)
-        _lanes.project(LS, proj, dyn_pts, d0, dfixed, live, pos, st.u, st.pos_last)
+        if in_lanes:
+            _lanes.project(LS, proj, dyn_pts, d0, dfixed, live, pos, st.u, st.pos_last)
+        else:  # a group too big for the L1 cache: projection per world
+            for lane in range(NL):
+                if live[lane]:
+                    view = _dynamics.views(topo, st, ws[lane])
+                    _dynamics.project(view, topo.fixed, pos, st.delta)
         t = _share(prof, ws, live, n_live, _PROJECT, t)
         for lane in range(NL):
             if not live[lane]:
                 continue
             w = ws[lane]
             dyn = dyn_pts[w_dyn[w] : w_dyn[w + 1]]
-            renew, t = _track(dyn, pos, bundles.track, w, False, prof, t)
+            renew, t = _track(dyn, pos, bundles.track, w, not in_lanes, prof, t)
             if renew:
                 certificates.new_epoch(topo, st, w)
             t = _lap(prof, w, _VEL, t)

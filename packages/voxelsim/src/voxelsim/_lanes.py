@@ -337,10 +337,10 @@ def _project(LS, proj, n_dyn, dfixed):
 
 
 @jit
-def rk4(LS, LR, LG, springs, dyn_pts, d0, dfixed, pos, coll, planed):
+def rk4(LS, LR, LG, springs, dyn_pts, d0, dfixed, live, pos, coll, planed, in_lanes):
     """One substep's relaxation and RK4 (physics §3.2 steps 2-3) for the lanes of a group. The
-    new positions go to the XS columns for :func:`project`; the velocities stay in the lanes
-    (see :func:`lanes_begin`).
+    new positions go to the XS columns for :func:`project` if ``in_lanes``, else straight to
+    the ``live`` lanes' worlds; the velocities stay in the lanes (see :func:`lanes_begin`).
 
     ``springs`` (:class:`LaneSprings`) are the active springs; ``d0[l]`` is the offset of lane
     l's world in ``dyn_pts``.
@@ -377,10 +377,17 @@ def rk4(LS, LR, LG, springs, dyn_pts, d0, dfixed, pos, coll, planed):
                 for k in range(2):
                     v = LS[_ix(j, V0 + k, lane)] + LS[_ix(j, IV + k, lane)]
                     LS[_ix(j, V0 + k, lane)] = v
-        for lane in range(NL):  # positions for the projection (fixed points stay)
-            for k in range(2):
-                x = LS[_ix(j, X0 + k, lane)]
-                LS[_ix(j, XS + k, lane)] = x + LS[_ix(j, IX + k, lane)] if free else x
+        if in_lanes:  # positions for the projection in the lanes (fixed points stay)
+            for lane in range(NL):
+                for k in range(2):
+                    x = LS[_ix(j, X0 + k, lane)]
+                    LS[_ix(j, XS + k, lane)] = x + LS[_ix(j, IX + k, lane)] if free else x
+        elif free:
+            for lane in range(NL):
+                if live[lane]:
+                    q = np.uint64(dyn_pts[d0[lane] + j])
+                    for k in range(2):
+                        pos[q, k] = LS[_ix(j, X0 + k, lane)] + LS[_ix(j, IX + k, lane)]
     return planed
 
 

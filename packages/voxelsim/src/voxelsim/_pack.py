@@ -24,6 +24,11 @@ NARROW_BUFFER = 512  # pairs collected before the narrow phase runs (it flushes 
 # many share a topology: a group costs about what NL single worlds' RK4 would at half the rate,
 # so two worlds are cheaper stepped alone.
 LANES_MIN = 3
+# A lane group's projection runs in its lanes when the group's buffer fits the L1 data cache
+# (48 kB here; Walker, Carrier and Pusher groups take 19-37 kB: 1.02-1.08x); larger ones
+# (BridgeWalker, 130 kB) project world by world, which measured 3 % faster there (the lane
+# buffer's rows come from L2).
+LANE_PROJECT_BYTES = 40 * 1024
 # Phases of an env step timed by profiling builds (voxelsim._jit.PROFILE), in State.prof order.
 PHASES = (
     "clear forces",
@@ -98,6 +103,7 @@ class Topology(NamedTuple):
     g_lanes: np.ndarray  # (G,) bool: stepped as lanes (else g_n = 1, stepped alone)
     g_ls: np.ndarray  # (G+1,) offsets into State.lanes
     g_lr: np.ndarray  # (G+1,) offsets into State.lane_rest and lane_goal
+    g_lproj: np.ndarray  # (G,) bool: the projection runs in the lanes (else per world)
 
 
 class State(NamedTuple):
@@ -407,6 +413,7 @@ def pack(models: Sequence[WorldModel], lanes: bool = True) -> Topology:
         g_lanes=g_lanes,
         g_ls=_offsets(np.where(g_lanes, rows * NC, 0)),
         g_lr=_offsets(np.where(g_lanes, n_act * NL, 0)),
+        g_lproj=g_lanes & (rows * NC * 8 <= LANE_PROJECT_BYTES),
     )
 
 
