@@ -31,21 +31,47 @@ print(json.dumps({{"pos": pos.tolist(), "vel": vel.tolist(),
 """
 
 
-def _run(profile: bool) -> dict:
+def _start(profile: bool) -> subprocess.Popen:
     env = dict(os.environ, VOXELSIM_PROFILE="1" if profile else "0")
     code = RUN.format(steps=STEPS, worlds=WORLDS)
-    out = subprocess.run(
+    return subprocess.Popen(
         [sys.executable, "-c", code, json.dumps(BODY.tolist())],
-        capture_output=True,
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
         text=True,
         env=env,
-        check=True,
     )
-    return json.loads(out.stdout.strip().splitlines()[-1])
+
+
+def _result(proc: subprocess.Popen) -> dict:
+    out, err = proc.communicate()
+    assert proc.returncode == 0, err
+    return json.loads(out.strip().splitlines()[-1])
+
+
+# The profiling build is never cached, so its run compiles every kernel (about two minutes).
+# conftest.py starts it when this test is collected, and it compiles on the second core while
+# the other tests run; the normal build runs inside the test, from the cache they filled.
+_early: list[subprocess.Popen] = []
+
+
+def start_profiling_run() -> None:
+    """Start the profiling build's run now (conftest.py, at the end of collection)."""
+    if not _early:
+        _early.append(_start(True))
+
+
+def stop_profiling_run() -> None:
+    """Kill the early run if the session ends without the test collecting it."""
+    for proc in _early:
+        if proc.poll() is None:
+            proc.kill()
+            proc.communicate()
 
 
 def test_profiling_build_times_every_phase_and_changes_no_number() -> None:
-    normal, timed = _run(False), _run(True)
+    start_profiling_run()  # no-op when conftest.py started it
+    normal, timed = _result(_start(False)), _result(_early[0])
     # positions are printed with repr precision by json: equal floats give equal text
     assert timed["pos"] == normal["pos"]
     assert timed["vel"] == normal["vel"]
