@@ -98,3 +98,68 @@ def test_adacontrol_with_the_robust_rule_decides_on_its_ratio():
         assert step.ratio == pytest.approx(np.exp(np.mean(np.log(surv)) - np.mean(np.log(alphas))))
     assert all(s.ratio > 1.1 for s in rec.steps[:-1])
     assert rec.steps[-1].ratio <= 1.1 or rec.steps[-1].budget == 2000
+
+
+# ------------------------------------------------------------------ the gd estimator (issue 32)
+def test_gd_agrees_with_exact_where_alpha_is_identified_and_is_seeded_per_curve():
+    curves = [curve(10.0, 20.0), curve(5.0, 30.0)]  # bent well within 500 iterations
+    keys = [(0, 500), (1, 500)]
+    gd = ac.MIFit("gd", seed=3)
+    exact = ac.mi.fit_mi(curves, 3000.0, "paper")
+    fits = ac.mi.fit_mi(curves, 3000.0, "paper", gd, keys)
+    for e, g in zip(exact, fits, strict=True):
+        assert g.alpha == pytest.approx(e.alpha, rel=0.01)
+        assert g.A == pytest.approx(e.A, rel=0.01)
+    # the same key draws the same start whatever else is fitted with it
+    alone = ac.mi.fit_mi(curves[1:], 3000.0, "paper", gd, keys[1:])
+    assert alone[0] == fits[1]
+
+
+def test_gd_stops_on_a_linear_curve_where_its_seed_puts_it():
+    line = [(EVERY, 0.01 * EVERY)]
+    short = ac.MIFit("gd", lc.DescentSettings(steps=100), seed=0)
+    alphas = {ac.mi.fit_mi(line, 3000.0, "paper", short, [(m, 500)])[0].alpha for m in range(6)}
+    assert len(alphas) == 6  # a member's start depends on its id
+    assert all(np.isfinite(a) for a in alphas)
+    again = ac.mi.fit_mi(line, 3000.0, "paper", short, [(2, 500)])[0].alpha
+    assert again in alphas
+    assert ac.mi.curve_seed(0, 2, 500) != ac.mi.curve_seed(0, 2, 600)
+    assert ac.mi.curve_seed(0, 2, 500) != ac.mi.curve_seed(1, 2, 500)
+
+
+def test_gd_under_the_robust_rule_is_censored_and_flat_curves_are_left_out():
+    curves = [(EVERY, 0.01 * EVERY), (EVERY, np.zeros(EVERY.size)), (EVERY, np.ones(EVERY.size))]
+    gd = ac.MIFit("gd", lc.DescentSettings(steps=50), seed=1)
+    fits = ac.mi.fit_mi(curves, 3000.0, "robust", gd, [(0, 500), (1, 500), (2, 500)])
+    assert LO <= fits[0].alpha <= HI
+    assert math.isnan(fits[1].alpha)
+    assert LO <= fits[2].alpha <= HI
+
+
+def test_bad_estimator_settings_are_one_clear_error():
+    with pytest.raises(ValueError, match="mi_fit must be one of"):
+        ac.MIFit("adam")
+    with pytest.raises(ValueError, match=r"needs one \(member, budget\) key per curve"):
+        ac.mi.fit_mi([curve(1.0, 1.0)], 3000.0, "paper", ac.MIFit("gd"))
+    with pytest.raises(ValueError, match=r"mi_fit must be an adacontrol\.mi\.MIFit"):
+        ac.AdaControl(mi_fit="gd")
+
+
+def test_adacontrol_with_gd_records_gd_alphas_and_decides_on_them():
+    params = lambda m: (30.0, 8.0) if m % 2 == 0 else (60.0, 1.0)  # noqa: E731
+    pop = me.Population(me.GAConfig(population_size=10, max_evaluations=60), seed=0)
+    trainer = FakeTrainer(params)
+    gd = ac.MIFit("gd", seed=4)
+    sched = ac.AdaControl(L=500, U=2000, I=100, r_thr=1.1, mi_fit=gd)
+    rec = sched.run_generation(trainer, pop)
+    for step in rec.steps:
+        prefix = [ac.curve_prefix(trainer, i, step.budget) for i in range(10)]
+        keys = [(i, step.budget) for i in range(10)]
+        alphas = [f.alpha for f in ac.mi.fit_mi(prefix, 3000.0, "paper", gd, keys)]
+        surv = [alphas[i] for i in step.survivors]
+        assert step.ratio == pytest.approx(np.mean(surv) / np.mean(alphas))
+    final = rec.steps[-1].budget
+    prefix = [ac.curve_prefix(trainer, i, final) for i in range(10)]
+    keys = [(i, final) for i in range(10)]
+    expect = [f.alpha for f in ac.mi.fit_mi(prefix, 3000.0, "paper", gd, keys)]
+    assert [rec.alpha[i] for i in range(10)] == expect

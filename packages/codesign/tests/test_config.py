@@ -39,11 +39,26 @@ def test_presets_are_valid(name):
         ({"schedule": "fitcontrol:0.1", "fit_min": 900, "fit_max": 800}, "fit_min <= fit_max"),
         ({"search": "morphvae", "vae_tau": -1}, "MorphVAE settings .*vae_tau must be >= 0"),
         ({"search": "morphvae", "vae_explore": 2}, r"vae_explore must be in \[0, 1\]"),
+        ({"mi_fit": "adam"}, "unknown mi_fit 'adam'; choose exact or gd"),
+        ({"mi_fit": "gd", "mi_gd_steps": -1}, "mi_gd_steps must be an integer >= 0"),
+        ({"mi_gd_learning_rate": 0}, "mi_gd_learning_rate must be a finite number > 0"),
+        ({"mi_gd_init_scale": -1}, "mi_gd_init_scale must be a finite number > 0"),
     ],
 )
 def test_bad_settings_name_the_problem(values, match):
     with pytest.raises(ConfigError, match=match):
         RunConfig.from_mapping(values).validate()
+
+
+def test_a_config_stored_before_mi_fit_existed_reads_as_the_exact_fit():
+    import json
+
+    stored = json.loads(RunConfig().to_json())
+    for name in ("mi_fit", "mi_gd_steps", "mi_gd_learning_rate", "mi_gd_init_scale"):
+        del stored[name]
+    old = RunConfig.from_mapping(stored).validate()
+    assert old == RunConfig()
+    assert old.mi_estimator().kind == "exact"
 
 
 def test_from_mapping_types_and_unknown_keys():

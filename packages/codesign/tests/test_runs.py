@@ -83,10 +83,12 @@ def _wait_for(proc, needle, lines):
     raise AssertionError("run ended before the kill point:\n" + "".join(lines))
 
 
-@pytest.mark.parametrize("search", ["ga", "morphvae"])
-def test_kill_9_and_resume_equals_an_uninterrupted_run(tmp_path, search):
+@pytest.mark.parametrize(
+    ("search", "mi_fit"), [("ga", "exact"), ("morphvae", "exact"), ("ga", "gd")]
+)
+def test_kill_9_and_resume_equals_an_uninterrupted_run(tmp_path, search, mi_fit):
     args = ["--task", "Walker-v0", *TINY, "--seed", "1", "--workers", "1", "--log", "plain",
-            "--search", search]  # fmt: skip
+            "--search", search, "--mi-fit", mi_fit]  # fmt: skip
     whole = tmp_path / "whole"
     codesign("run", *args, "--out", str(whole))
     folder = tmp_path / "killed"

@@ -5,7 +5,7 @@ talking to trainers and evolvers only through the Protocols in :mod:`adacontrol.
 """
 
 from adacontrol import mi
-from adacontrol.mi import MI_RULES
+from adacontrol.mi import MI_FITS, MI_RULES, MIFit
 from adacontrol.protocols import CurveTrainer, Evolver
 from adacontrol.schedules import (
     AdaControl,
@@ -20,6 +20,7 @@ from adacontrol.schedules import (
 __version__ = "0.1.0"
 
 __all__ = [
+    "MI_FITS",
     "MI_RULES",
     "AdaControl",
     "CurveTrainer",
@@ -27,6 +28,7 @@ __all__ = [
     "FitControl",
     "FixedSchedule",
     "GenerationRecord",
+    "MIFit",
     "PseudoStep",
     "__version__",
     "curve_prefix",

@@ -11,18 +11,66 @@ moves a mean by more than that range allows.
 
 Under both, a curve that determines no alpha (flat, or fewer than two positive iterations)
 is left out.
+
+The estimator is a choice of its own (:class:`MIFit`): ``exact`` (learncurve's global
+least-squares fit) or ``gd``, the paper's gradient descent from a random start
+(:func:`learncurve.fit_curves_descent`), seeded per curve from the run seed, the member and
+the budget so that a run stays a pure function of its config. Under ``robust``, a ``gd``
+alpha is censored at the same identifiable range as an exact one.
 """
 
 from __future__ import annotations
 
 import math
-from collections.abc import Sequence
+import zlib
+from collections.abc import Hashable, Sequence
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 
 import learncurve as lc
 
 MI_RULES = ("paper", "robust")
+MI_FITS = ("exact", "gd")
+
+
+def check_fit(kind: str) -> str:
+    """``kind`` if it is one of :data:`MI_FITS`, else a ValueError naming them."""
+    if kind not in MI_FITS:
+        raise ValueError(f"mi_fit must be one of {MI_FITS}, got {kind!r}")
+    return kind
+
+
+@dataclass(frozen=True)
+class MIFit:
+    """Which estimator fits a curve for its MI.
+
+    Attributes:
+        kind: ``exact`` (learncurve's exact least squares) or ``gd`` (the paper's gradient
+            descent from a random start).
+        descent: The descent's optimiser settings (``gd`` only).
+        seed: Run seed; each curve's start is drawn from ``(seed, member, budget)``.
+    """
+
+    kind: str = "exact"
+    descent: lc.DescentSettings = field(default_factory=lc.DescentSettings)
+    seed: int = 0
+
+    def __post_init__(self) -> None:
+        check_fit(self.kind)
+        if not isinstance(self.descent, lc.DescentSettings):
+            raise ValueError("descent must be a learncurve.DescentSettings")
+
+
+EXACT = MIFit()
+
+
+def curve_seed(run_seed: int, member: Hashable, budget: int) -> int:
+    """The descent's seed for one member's curve at one budget: a pure function of the three,
+    so a resumed or replayed pseudo step draws the same start."""
+    key = member if isinstance(member, int) else zlib.crc32(repr(member).encode())
+    entropy = [int(run_seed), int(key) & 0xFFFFFFFFFFFFFFFF, int(budget)]
+    return int(np.random.SeedSequence(entropy).generate_state(1, dtype=np.uint64)[0])
 
 
 def check_rule(rule: str) -> str:
@@ -40,15 +88,59 @@ def alpha_bounds(iterations: Sequence[float], c_star: float, rule: str) -> tuple
     return lc.identifiable_alpha_bounds(positive, c_star)
 
 
-def fit_mi(curves: Sequence[tuple], c_star: float, rule: str) -> list[lc.CurveFit]:
-    """The fit of each ``(iterations, returns)`` curve under ``rule``."""
-    if check_rule(rule) == "paper":
+def fit_mi(
+    curves: Sequence[tuple],
+    c_star: float,
+    rule: str,
+    estimator: MIFit = EXACT,
+    keys: Sequence[tuple[Hashable, int]] | None = None,
+) -> list[lc.CurveFit]:
+    """The fit of each ``(iterations, returns)`` curve under ``rule`` with ``estimator``.
+
+    ``keys`` names each curve's ``(member, budget)``, from which a ``gd`` fit seeds its start;
+    it is required for ``gd`` and ignored by ``exact``."""
+    check_rule(rule)
+    if not curves:
+        return []
+    if estimator.kind == "gd":
+        return _fit_descent(curves, c_star, rule, estimator, keys)
+    if rule == "paper":
         its, rets = ([list(c[0]) for c in curves], [list(c[1]) for c in curves])
-        return list(lc.fit_curves(its, rets, c_star=c_star)) if curves else []
+        return list(lc.fit_curves(its, rets, c_star=c_star))
     return [
         lc.fit_curve(it, ret, c_star=c_star, alpha_bounds=alpha_bounds(list(it), c_star, rule))
         for it, ret in curves
     ]
+
+
+def _fit_descent(curves, c_star, rule, estimator, keys) -> list[lc.CurveFit]:
+    if keys is None or len(keys) != len(curves):
+        raise ValueError("a gd fit needs one (member, budget) key per curve to seed its start")
+    seeds = [curve_seed(estimator.seed, member, budget) for member, budget in keys]
+    return descent_fits(curves, c_star, rule, estimator.descent, seeds)
+
+
+def descent_fits(
+    curves: Sequence[tuple],
+    c_star: float,
+    rule: str,
+    descent: lc.DescentSettings,
+    seeds: Sequence[int],
+) -> list[lc.CurveFit]:
+    """``gd`` fits of ``curves`` from explicit per-curve ``seeds`` under ``rule``: flat curves
+    get no alpha, ``robust`` censors at the identifiable range. One batch of many starts (a
+    replay over seeds) gives each curve what :func:`fit_mi` gives it alone."""
+    its, rets = ([list(c[0]) for c in curves], [list(c[1]) for c in curves])
+    fits = lc.fit_curves_descent(its, rets, seeds=list(seeds), c_star=c_star, settings=descent)
+    out = []
+    for (it, _), fit in zip(curves, fits, strict=True):
+        if fit.status in (lc.FitStatus.FLAT, lc.FitStatus.INSUFFICIENT):
+            fit = replace(fit, alpha=math.nan)  # determines no alpha: left out, as exact's
+        elif check_rule(rule) == "robust":
+            lo, hi = alpha_bounds(list(it), c_star, rule)
+            fit = replace(fit, alpha=min(max(fit.alpha, lo), hi))
+        out.append(fit)
+    return out
 
 
 def mean_mi(alphas: Sequence[float], rule: str) -> float:

@@ -94,12 +94,16 @@ class Schedule:
         survivor_rule: str = "prefix",
         c_star: float = 3000.0,
         mi_rule: str = "paper",
+        mi_fit: mi.MIFit = mi.EXACT,
     ) -> None:
         self.survivor_rule = _check_rule(survivor_rule)
         if not float(c_star) > 0:
             raise ValueError(f"c_star must be > 0, got {c_star}")
         self.c_star = float(c_star)
         self.mi_rule = mi.check_rule(mi_rule)
+        if not isinstance(mi_fit, mi.MIFit):
+            raise ValueError(f"mi_fit must be an adacontrol.mi.MIFit, got {mi_fit!r}")
+        self.mi_fit = mi_fit
         self.trained: dict = {}  # member id -> budget trained to, across generations
         self.kept_fitness: dict = {}  # EvoGym rule: fitness survivors keep
 
@@ -120,7 +124,8 @@ class Schedule:
 
     def _alphas(self, trainer, ids, budget_of):
         curves = [curve_prefix(trainer, i, budget_of(i)) for i in ids]
-        return mi.fit_mi(curves, self.c_star, self.mi_rule)
+        keys = [(i, int(budget_of(i))) for i in ids]
+        return mi.fit_mi(curves, self.c_star, self.mi_rule, self.mi_fit, keys)
 
     def _finish(self, record, trainer, evolver, fitness, survivors, budget_of):
         ids = [m.id for m in evolver.members]
@@ -167,7 +172,8 @@ class AdaControl(Schedule):
     mean alpha(population)``; while ``r > r_thr`` and ``C < U``, train everyone ``I`` more
     iterations and repeat; then commit the last selection. Which alphas count and how they
     are averaged is ``mi_rule`` (:mod:`adacontrol.mi`): the paper's plain means with linear and
-    saturated fits at learncurve's bounds, or the robust rule.
+    saturated fits at learncurve's bounds, or the robust rule; which estimator fits them is
+    ``mi_fit`` (exact least squares, or the paper's seeded gradient descent).
     """
 
     name = "adacontrol"

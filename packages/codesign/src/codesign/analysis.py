@@ -57,6 +57,8 @@ class RunData:
         label = cfg.schedule
         if cfg.schedule == "adacontrol" and cfg.mi_rule != RunConfig.mi_rule:
             label += f" mi={cfg.mi_rule}"
+        if cfg.mi_fit != RunConfig.mi_fit:
+            label += f" fit={cfg.mi_fit}"
         if cfg.schedule == "adacontrol" and cfg.r_thr != RunConfig.r_thr:
             label += f" r_thr={cfg.r_thr:g}"
         if cfg.search != "ga":
@@ -79,11 +81,28 @@ class RunData:
             return self.ppo.get("reeval", {}).get(body, [])
         return self.ppo.get("run", {}).get(body, [])
 
+    def _fit_budget(self, body: int, iterations: np.ndarray) -> int:
+        """The budget that seeds a ``gd`` fit of :meth:`curve`: the body's final budget in the
+        run (so the report's alpha is the schedule's), or the re-evaluation's last point."""
+        if not self.reeval_curves.get(body) and body in self.final:
+            return int(self.final[body]["budget"])
+        return int(iterations.max())
+
     def mi(self, body: int) -> float:
         """Alpha of :meth:`curve` under the report's MI rule (NaN when it determines none)."""
         if body not in self._mi:
             it, ret = self.curve(body)
-            fits = ac.mi.fit_mi([(it, ret)], self.config.c_star, self.mi_rule) if it.size else []
+            fits = (
+                ac.mi.fit_mi(
+                    [(it, ret)],
+                    self.config.c_star,
+                    self.mi_rule,
+                    self.config.mi_estimator(),
+                    [(body, self._fit_budget(body, it))],
+                )
+                if it.size
+                else []
+            )
             self._mi[body] = fits[0].alpha if fits else math.nan
         return self._mi[body]
 
@@ -199,7 +218,9 @@ def mi_per_generation(run: RunData) -> list[dict]:
         for r in rows:
             pts = [p for p in run.curves.get(r["body_id"], []) if p[0] <= r["budget"]]
             curves.append(([p[0] for p in pts], [p[1] for p in pts]))
-        alpha = [f.alpha for f in ac.mi.fit_mi(curves, run.config.c_star, rule)]
+        keys = [(r["body_id"], int(r["budget"])) for r in rows]
+        fits = ac.mi.fit_mi(curves, run.config.c_star, rule, run.config.mi_estimator(), keys)
+        alpha = [f.alpha for f in fits]
         new = [a for a, r in zip(alpha, rows, strict=True)
                if run.bodies[r["body_id"]]["generation"] == g]  # fmt: skip
         surv = np.array([a for a, r in zip(alpha, rows, strict=True) if r["survived"]], float)

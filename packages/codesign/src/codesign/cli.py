@@ -124,6 +124,16 @@ def _progress_options(f):
     type=click.Choice(["paper", "robust"]),
     help="Which alphas count as MI and how they average (AdaControl's ratio).",
 )
+@click.option(
+    "--mi-fit",
+    type=click.Choice(["exact", "gd"]),
+    help="MI estimator: exact least squares (default) or the paper's gradient descent.",
+)
+@click.option("--mi-gd-steps", type=int, help="gd: Adam steps per fit (2000).")
+@click.option("--mi-gd-lr", "mi_gd_learning_rate", type=float, help="gd: Adam step size (0.05).")
+@click.option(
+    "--mi-gd-init-scale", type=float, help="gd: spread of the random start, N(0, s^2) (1.0)."
+)
 @click.option("--survivor-rule", type=click.Choice(["prefix", "evogym"]))
 @click.option("--fit-increment", type=int, help="FitControl: iterations per increment.")
 @click.option("--fit-min", type=int, help="FitControl: first budget.")
@@ -433,7 +443,7 @@ def _study_plan(plan_file, plan_name):
 
 @study.command("start", hidden=True)
 @click.argument("plan_file", required=False, type=click.Path(dir_okay=False))
-@click.option("--plan", "plan_name", help="A built-in plan: paper or reduced.")
+@click.option("--plan", "plan_name", help="A built-in plan: paper, reduced or paper-scale.")
 @click.option("--out", type=click.Path(file_okay=False), help="Study folder (must not exist).")
 @click.option(
     "--write-plan",

@@ -62,7 +62,10 @@ def _check_components(cfg: RunConfig) -> None:
     from codesign.run import ga_config, make_schedule, vae_config
 
     for what, build in (
-        (f"schedule {cfg.schedule} (--L/--U/--I/--r-thr/--c-star/--fit-*)", make_schedule),
+        (
+            f"schedule {cfg.schedule} (--L/--U/--I/--r-thr/--c-star/--fit-*/--mi-gd-*)",
+            make_schedule,
+        ),
         ("GA settings (--population/--survival-start/--min-survivors)", ga_config),
         ("MorphVAE settings (--vae-tau/--vae-explore)", vae_config),
     ):
@@ -82,6 +85,9 @@ _SETTING = {
     "max_budget": "fit_max",
     "tau": "vae_tau",
     "explore_rate": "vae_explore",
+    "steps": "mi_gd_steps",
+    "learning_rate": "mi_gd_learning_rate",
+    "init_scale": "mi_gd_init_scale",
 }
 
 
@@ -113,6 +119,16 @@ class RunConfig:
     """Which fitted alphas count as MI and how they are averaged (``adacontrol.mi``):
     ``paper`` (plain means, linear/saturated fits at learncurve's 1e-3/1e3 bounds) or
     ``robust`` (alphas censored at what a curve's points identify, geometric means)."""
+    mi_fit: str = "exact"
+    """How each curve's alpha is estimated (``adacontrol.mi.MIFit``): ``exact``
+    (learncurve's global least squares) or ``gd`` (the paper's gradient descent from a random
+    start, seeded by the run seed, the body and the budget)."""
+    mi_gd_steps: int = 2000
+    """``gd``: Adam steps per fit (learncurve.DescentSettings.steps)."""
+    mi_gd_learning_rate: float = 0.05
+    """``gd``: Adam's step size in log(alpha) and in A / max|return|."""
+    mi_gd_init_scale: float = 1.0
+    """``gd``: log(alpha) and A / max|return| start from N(0, init_scale^2)."""
     survivor_rule: str = "prefix"
     """``prefix`` (survivors' fitness read from their curve at the budget) or ``evogym``."""
     fit_increment: int = 100
@@ -161,6 +177,10 @@ class RunConfig:
             ),
             (self.eval_interval >= 1, f"eval_interval must be >= 1, got {self.eval_interval}"),
             (self.checkpoint_every >= 1, "checkpoint_every must be >= 1"),
+            (
+                self.mi_fit in ("exact", "gd"),
+                f"unknown mi_fit {self.mi_fit!r}; choose exact or gd",
+            ),
             (self.reevaluate_iterations >= 1, "reevaluate_iterations must be >= 1"),
             (
                 self.search in SEARCHES,
@@ -182,6 +202,19 @@ class RunConfig:
                 f" point (eval_interval {self.eval_interval}): lower --eval-interval"
             )
         return self
+
+    def mi_estimator(self):
+        """The :class:`adacontrol.MIFit` these settings name (adacontrol and learncurve check
+        its values)."""
+        import adacontrol as ac
+        import learncurve as lc
+
+        descent = lc.DescentSettings(
+            steps=self.mi_gd_steps,
+            learning_rate=self.mi_gd_learning_rate,
+            init_scale=self.mi_gd_init_scale,
+        )
+        return ac.MIFit(self.mi_fit, descent, seed=self.seed)
 
     def training_range(self) -> tuple[int, int]:
         """The least and the most iterations the schedule trains a body to: C for

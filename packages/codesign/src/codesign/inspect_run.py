@@ -50,6 +50,16 @@ def _last_stats(store: RunStore, body: int) -> dict | None:
     return rows[-1] if rows else None
 
 
+def _estimator(cfg) -> str:
+    """The MI estimator in words, with the descent's settings when it is ``gd``."""
+    if cfg.mi_fit != "gd":
+        return "exact fit"
+    return (
+        f"gd fit: {cfg.mi_gd_steps} Adam steps, lr {cfg.mi_gd_learning_rate:g}, start "
+        f"N(0, {cfg.mi_gd_init_scale:g}^2)"
+    )
+
+
 def show(store: RunStore, console) -> None:
     """Print the summary table and the best body to a rich console."""
     from rich.table import Table
@@ -67,6 +77,7 @@ def show(store: RunStore, console) -> None:
             f"{cfg.task} / {cfg.search} / {cfg.schedule} (seed {cfg.seed})",
         ),
         ("state", state),
+        ("MI", f"{_estimator(cfg)}, {cfg.mi_rule} rule"),
         ("generations committed", str(s["generations"])),
         ("bodies evaluated", f"{s['evaluated']} of {cfg.budget} (population {cfg.population})"),
         ("PPO iterations spent", f"{s['cumulative_iterations']} (C + 1 per body at budget C)"),
@@ -80,7 +91,8 @@ def show(store: RunStore, console) -> None:
                 "best fitness",
                 f"{b['fitness']:.4f} (body {b['body_id']}, generation "
                 f"{b['generation']}, budget {b['budget']}, alpha {b['alpha']:.3g} "
-                f"({b['status']} fit, {cfg.mi_rule} MI rule), A {b['potential']:.3g})",
+                f"({b['status']} fit, {_estimator(cfg)}, {cfg.mi_rule} MI rule), A "
+                f"{b['potential']:.3g})",
             )
         )
     if s["best_ppo"]:

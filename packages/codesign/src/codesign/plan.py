@@ -1,7 +1,7 @@
 """Study plans: a base config, grids over any run setting, and a re-evaluation step.
 
 A plan is read from TOML (``[base]``, one or more ``[[grid]]``, optional ``[reevaluate]``) or
-taken from the built-in ``paper`` and ``reduced`` plans. Its cells are ordinary
+taken from the built-in ``paper``, ``reduced`` and ``paper-scale`` plans. Its cells are ordinary
 :class:`RunConfig` objects; a cell that two grids produce is one run. Each cell's folder name
 says its settings: task, schedule, every other setting that differs from the base, seed.
 """
@@ -299,11 +299,38 @@ def _reduced() -> StudyPlan:
     )
 
 
-BUILTIN = {"paper": _paper, "reduced": _reduced}
+# AdaControl as the paper ran it (population 25, L 500, U 2000, I 100, r_thr 1.1, C* 3000, a
+# curve point every 50) under both MI estimators, with fixed:500 (AdaControl's floor) beside
+# it: 100 bodies per run, sized for a 2-core machine (about 2.5 core-hours a run when
+# AdaControl stays at L), Carrier-v0 first.
+PAPER_SCALE_BUDGET = 100
+
+
+def _paper_scale() -> StudyPlan:
+    grids: list[dict[str, tuple]] = []
+    for task in PAPER_TASKS:
+        grids.append({"task": (task,), "schedule": ("adacontrol", "fixed:500"), "seed": (0,)})
+        grids.append({"task": (task,), "schedule": ("adacontrol",), "mi_fit": ("gd",),
+                      "seed": (0,)})  # fmt: skip
+    return StudyPlan(
+        base={"preset": "paper", "budget": PAPER_SCALE_BUDGET},
+        grids=tuple(grids),
+        reevaluate=Reevaluation(3000, 0.05),
+        name="paper-scale",
+        notes="AdaControl at the paper's own scale: the paper preset (population 25, L 500,\n"
+        "U 2000, I 100, r_thr 1.1, C* 3000, a curve point every 50) for 100 bodies per run\n"
+        "(the GA's survival schedule runs 60 % -> 8 % over those 100), on Carrier-v0,\n"
+        "Pusher-v0 and BridgeWalker-v0: AdaControl with the exact MI fit, fixed:500 beside\n"
+        "it, and AdaControl with the paper's gradient-descent fit (mi_fit = gd); seed 0;\n"
+        "the top 5 % re-evaluated with 3000 iterations.",
+    )
+
+
+BUILTIN = {"paper": _paper, "reduced": _reduced, "paper-scale": _paper_scale}
 
 
 def builtin(name: str) -> StudyPlan:
-    """A built-in plan: ``paper`` or ``reduced``."""
+    """A built-in plan: ``paper``, ``reduced`` or ``paper-scale``."""
     if name not in BUILTIN:
         raise ConfigError(f"unknown plan {name!r}; choose one of {', '.join(BUILTIN)}")
     plan = BUILTIN[name]()

@@ -26,7 +26,12 @@ from codesign.workers import WorkerError, executor
 def make_schedule(cfg: RunConfig):
     """The adacontrol schedule a config names."""
     spec = parse_schedule(cfg.schedule)
-    common = {"survivor_rule": cfg.survivor_rule, "c_star": cfg.c_star, "mi_rule": cfg.mi_rule}
+    common = {
+        "survivor_rule": cfg.survivor_rule,
+        "c_star": cfg.c_star,
+        "mi_rule": cfg.mi_rule,
+        "mi_fit": cfg.mi_estimator(),
+    }
     if spec.kind == "adacontrol":
         return ac.AdaControl(L=cfg.L, U=cfg.U, I=cfg.I, r_thr=cfg.r_thr, **common)
     if spec.kind == "fixed":

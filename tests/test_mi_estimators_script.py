@@ -1,0 +1,129 @@
+"""benchmarks/mi_estimators.py on a small study: every pseudo step replayed under every
+estimator x rule, each run's stored r reproduced by its own estimator (issue 32)."""
+
+from __future__ import annotations
+
+import csv
+import importlib.util
+from pathlib import Path
+
+import numpy as np
+
+import adacontrol as ac
+import morph_evolve as me
+from codesign import plan as plans
+from codesign import study
+from codesign.config import RunConfig
+from codesign.store import RunStore
+
+ROOT = Path(__file__).resolve().parents[1]
+EVERY = 50
+
+
+class AnalyticTrainer:
+    """Body ``m`` learns along ``A tanh(alpha C / 3000)`` (fast small, slow large learners,
+    some flat), evaluated every 50 iterations; what it trains goes into the run store."""
+
+    def __init__(self, store: RunStore, folder: Path) -> None:
+        self.store, self.folder, self.budget = store, folder, {}
+
+    @staticmethod
+    def params(m: int) -> tuple[float, float]:
+        return [(3.0, 40.0), (6.0, 2.0), (0.0, 1.0), (4.0, 12.0)][m % 4]
+
+    def curve(self, m):
+        it = np.arange(0, self.budget.get(m, -1) + 1, EVERY, dtype=float)
+        A, alpha = self.params(m)
+        return it, A * np.tanh(alpha * it / 3000.0)
+
+    def train(self, members, budget):
+        results = []
+        for m in members:
+            self.budget[m] = budget
+            path = self.store.controller_path(m, "run", budget)
+            path.write_bytes(b"x")
+            it, ret = self.curve(m)
+            results.append(
+                {
+                    "body_id": m,
+                    "budget": budget,
+                    "file": path,
+                    "curve": list(zip(it.astype(int), ret, strict=True)),
+                    "episode": {"return": 0.0, "energy": 1.0, "steps": 10},
+                }
+            )
+        self.store.commit_training("run", results)
+
+
+def make_run(folder: Path, cfg: RunConfig) -> None:
+    """Two generations of a real AdaControl schedule over analytic curves, stored."""
+    store = RunStore.create(folder, cfg, "test")
+    pop = me.Population(
+        me.GAConfig(population_size=cfg.population, max_evaluations=cfg.budget), seed=cfg.seed
+    )
+    schedule = ac.AdaControl(
+        L=cfg.L, U=cfg.U, I=cfg.I, r_thr=cfg.r_thr, c_star=cfg.c_star, mi_fit=cfg.mi_estimator()
+    )
+    trainer = AnalyticTrainer(store, folder)
+    cumulative = 0
+    for generation in range(2):
+        store.add_bodies(pop.members)
+        ids = [m.id for m in pop.members]
+        evaluations = pop.evaluations
+        record = schedule.run_generation(trainer, pop)
+        cumulative += record.iterations_trained
+        store.commit_generation(generation, record, ids, evaluations, cumulative)
+    store.close()
+
+
+def test_the_replay_covers_every_step_and_reproduces_stored_ratios(tmp_path, capsys):
+    plan = plans.StudyPlan(
+        base={"budget": 20, "population": 8, "L": 200, "U": 400, "I": 100},
+        grids=({"schedule": ("adacontrol",), "mi_fit": ("exact", "gd"), "mi_gd_steps": (300,)},),
+        name="small",
+    )
+    folder = study.create(tmp_path / "study", plan)
+    cells = plan.cells()
+    for cell in cells:
+        make_run(folder / study.RUNS / cell.name, cell.config)
+
+    spec = importlib.util.spec_from_file_location(
+        "mi_estimators", ROOT / "benchmarks" / "mi_estimators.py"
+    )
+    script = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(script)
+    out_csv, figure = tmp_path / "mi.csv", tmp_path / "mi.png"
+    script.main(
+        [
+            str(folder),
+            "--seeds",
+            "4",
+            "--steps",
+            "20",
+            "300",
+            "--lr",
+            "0.05",
+            "--csv",
+            str(out_csv),
+            "--figure",
+            str(figure),
+        ]
+    )
+    text = capsys.readouterr().out
+    assert "each run's own estimator reproduces its stored r: True" in text
+    with open(out_csv) as f:
+        rows = list(csv.DictReader(f))
+    stored = 0
+    for cell in cells:
+        with RunStore.open(folder / study.RUNS / cell.name) as store:
+            stored += len(store.pseudo_steps())
+    assert len(rows) == stored > 2
+    assert {r["run"] for r in rows} == {c.name for c in cells}
+    for r in rows:
+        assert r["stored_r_reproduced"] == "True"
+        for rule in ("paper", "robust"):
+            share = float(r[f"gd_300_0.05_{rule}_share_on"])
+            assert 0.0 <= share <= 1.0
+            lo, mid, hi = (float(r[f"gd_300_0.05_{rule}_{k}"]) for k in ("min", "median", "max"))
+            assert lo <= mid <= hi
+    assert figure.stat().st_size > 10_000
