@@ -1,10 +1,11 @@
 """voxelsim: a numba voxel soft-body engine re-implementing Evolution Gym's physics.
 
-Build a world from :class:`WorldObject` grids (or take a task world from
-:mod:`voxelsim.worlds`), then step many worlds at once with :class:`Simulator`.
+Build a world from :class:`WorldObject` grids (read from an EvoGym world file with
+:mod:`voxelsim.worldfile`, or take a task world from :mod:`voxelsim.worlds`), then step many
+worlds at once with :class:`Simulator`.
 """
 
-from voxelsim import worlds
+from voxelsim import worldfile, worlds
 from voxelsim._build import WorldModel, WorldObject, build_world, full_connectivity, is_connected
 from voxelsim._sim import Simulator, orientation
 
@@ -19,5 +20,6 @@ __all__ = [
     "full_connectivity",
     "is_connected",
     "orientation",
+    "worldfile",
     "worlds",
 ]
