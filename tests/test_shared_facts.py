@@ -34,12 +34,15 @@ def test_every_sampled_body_builds_as_a_world(seed):
             vs.build_world(vs.worlds.walker(grid))
 
 
-def test_the_task_list_is_the_one_voxelgym_registers():
-    """codesign keeps its own copy (importing voxelgym would cost the CLI a second at
-    startup); this pins them together, and LASeR has a prompt for every task."""
+def test_every_registered_task_is_a_codesign_task_with_laser_words():
+    """codesign and LASeR read voxelgym's registry: each task validates as a run setting and
+    has a prompt sentence (LASeR's own for its four, the task's definition otherwise)."""
+    import morph_laser as ml
     import voxelgym
-    from codesign.config import TASKS
-    from morph_laser.prompts import TASKS as PROMPTED
+    from codesign.config import RunConfig
+    from codesign.run import laser_task_text
 
-    assert TASKS == tuple(voxelgym.TASKS)
-    assert set(PROMPTED) == set(TASKS)
+    for task_id in voxelgym.TASKS:
+        RunConfig.from_mapping({"task": task_id}).validate()
+        ml.LaserConfig(task_id, task_text=laser_task_text(task_id))
+    assert set(ml.prompts.TASKS) <= set(voxelgym.TASKS)

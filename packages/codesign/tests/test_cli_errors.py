@@ -16,7 +16,7 @@ def run_cli(*args):
 @pytest.mark.parametrize(
     ("args", "message"),
     [
-        (["--task", "Jumper-v0"], "unknown task 'Jumper-v0'"),
+        (["--task", "Jumpr-v0"], "unknown task 'Jumpr-v0'; did you mean Jumper-v0"),
         (["--schedule", "sometimes"], "unknown schedule 'sometimes'"),
         (["--L", "600", "--U", "500"], "L must be <= U"),
         (["--I", "0"], "I must be >= 1"),
@@ -81,10 +81,11 @@ def test_corrupt_and_foreign_databases(tmp_path):
 def test_the_installed_command_prints_one_line_and_no_traceback(tmp_path):
     out = codesign("run", "--task", "Nope-v0", "--out", str(tmp_path / "r"), check=False)
     assert out.returncode == 1
-    assert out.stderr.strip().splitlines() == [
-        "Error: unknown task 'Nope-v0'; choose one of Walker-v0, Carrier-v0, Pusher-v0, "
-        "BridgeWalker-v0"
-    ]
+    import voxelgym
+
+    (line,) = out.stderr.strip().splitlines()
+    assert line.startswith("Error: unknown task 'Nope-v0'; ")
+    assert line.endswith(f"known tasks: {', '.join(voxelgym.TASKS)}")
     out = codesign("show", str(tmp_path / "nothing"), check=False)
     assert out.returncode == 1
     assert "Traceback" not in out.stderr

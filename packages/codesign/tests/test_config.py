@@ -20,7 +20,8 @@ def test_presets_are_valid(name):
 @pytest.mark.parametrize(
     ("values", "match"),
     [
-        ({"task": "Jumper-v0"}, "unknown task 'Jumper-v0'"),
+        ({"task": "Jumpr-v0"}, "unknown task 'Jumpr-v0'; did you mean Jumper-v0"),
+        ({"task": "WingspanMaximizer-v0"}, "an alias of 'WingspanMazimizer-v0'"),
         ({"schedule": "greedy"}, "unknown schedule 'greedy'"),
         ({"schedule": "fixed:0"}, "fixed:<C> with C >= 1"),
         ({"schedule": "fixed:abc"}, "fixed:<C>"),

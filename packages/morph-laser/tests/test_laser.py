@@ -227,3 +227,13 @@ def test_prompts_name_the_task_and_list_designs_in_ascending_fitness():
     assert "fitness of 2.400" in text
     with pytest.raises(ValueError, match="no LASeR prompt"):
         ml.user_prompt("Jumper-v0", shots, 1.0)
+
+
+def test_any_task_takes_its_words_from_task_text():
+    shots = [(np.full((5, 5), 3), 1.0)]
+    text = ml.user_prompt("Jumper-v0", shots, 1.5, task_text="The task: jump up high.")
+    assert "The task: jump up high. A design is valid" in text
+    config = ml.LaserConfig("Jumper-v0", task_text="The task: jump up high. ")
+    assert config.task_text.startswith("The task")
+    with pytest.raises(ValueError, match="pass task_text"):
+        ml.LaserConfig("Jumper-v0")

@@ -11,7 +11,6 @@ import click
 
 from codesign.config import (
     PRESETS,
-    TASKS,
     ConfigError,
     RunConfig,
     load_toml,
@@ -107,7 +106,11 @@ def _progress_options(f):
 
 
 @main.command()
-@click.option("--task", help="EvoGym task: Walker-v0, Carrier-v0, Pusher-v0, BridgeWalker-v0.")
+@click.option(
+    "--task",
+    help="Any of EvoGym's 32 task ids, e.g. Walker-v0, Carrier-v0, Climber-v0 (`codesign "
+    "doctor` lists them).",
+)
 @click.option("--schedule", help="adacontrol, fixed:<C> or fitcontrol:<delta>.")
 @click.option(
     "--budget", type=int, help="Distinct bodies to evaluate (initial population included)."
@@ -619,10 +622,18 @@ def doctor() -> None:
     state = f"{kernels} compiled kernels" if kernels else "empty: the first run compiles (~1 min)"
     click.echo(f"engine cache   {engine.cache_dir()} ({state})")
     speeds = tp.cache_path()
-    known = [t for t in TASKS if tp.known(t)]
+    import voxelgym
+
+    known = [t for t in voxelgym.TASKS if tp.known(t)]
     click.echo(
         f"speed cache    {speeds} ({', '.join(known) if known else 'nothing measured yet'})"
     )
     click.echo(f"cores          {os.cpu_count()} (workers default to all of them)")
+    families: dict[str, list[str]] = {}
+    for spec in voxelgym.TASKS.values():
+        families.setdefault(spec.family, []).append(spec.id)
+    click.echo(f"tasks          {len(voxelgym.TASKS)} (voxelgym's registry):")
+    for family, ids in families.items():
+        click.echo(f"  {family:<12} {', '.join(ids)}")
     if importlib.util.find_spec("ray") is None:
         click.echo("ray backend    unavailable (codesign study --backend ray needs the extra)")

@@ -14,7 +14,6 @@ from dataclasses import dataclass, fields
 from pathlib import Path
 from typing import Any, NamedTuple
 
-TASKS = ("Walker-v0", "Carrier-v0", "Pusher-v0", "BridgeWalker-v0")
 SEARCHES = ("ga", "morphvae", "laser")
 
 
@@ -165,8 +164,7 @@ class RunConfig:
 
     def validate(self) -> RunConfig:
         """Raise :class:`ConfigError` naming the first bad setting; return self."""
-        if self.task not in TASKS:
-            raise ConfigError(f"unknown task {self.task!r}; choose one of {', '.join(TASKS)}")
+        check_task(self.task)
         parse_schedule(self.schedule)
         checks = [
             (self.population >= 1, f"population must be >= 1, got {self.population}"),
@@ -248,6 +246,25 @@ class RunConfig:
                     f"setting {name}: expected {kind.__name__}, got {value!r}"
                 ) from None
         return dataclasses.replace(base or cls(), **out)
+
+
+def task_ids() -> tuple[str, ...]:
+    """Every task voxelgym's registry holds (importing voxelgym, so only when needed)."""
+    import voxelgym
+
+    return tuple(voxelgym.TASKS)
+
+
+def check_task(name: str) -> None:
+    """A ConfigError naming the closest known tasks unless ``name`` is a registered task."""
+    import voxelgym
+
+    try:
+        spec = voxelgym.task(name)
+    except ValueError as exc:
+        raise ConfigError(str(exc)) from None
+    if spec.id != name:  # an alias (WingspanMaximizer-v0): store the registry's own id
+        raise ConfigError(f"task {name!r} is an alias of {spec.id!r}; use {spec.id}")
 
 
 def normalise_task(name: str) -> str:

@@ -61,10 +61,23 @@ def make_population(cfg: RunConfig, store: RunStore | None = None):
             raise ValueError("search laser needs the run store (its chat transcript)")
         holder: list = []
         chat = RecordedChat(store, chat_client(cfg), lambda: holder[0].generation)
-        search = ml.LaserSearch(ga, ml.LaserConfig(cfg.task), chat, seed=cfg.seed)
+        laser = ml.LaserConfig(cfg.task, task_text=laser_task_text(cfg.task))
+        search = ml.LaserSearch(ga, laser, chat, seed=cfg.seed)
         holder.append(search)
         return search
     return me.Population(ga, seed=cfg.seed)
+
+
+def laser_task_text(task_id: str) -> str:
+    """LASeR's sentence on the task, from voxelgym's definition of it; empty (LASeR's own
+    published words) for the four tasks LASeR was published with, so their prompts stay."""
+    import morph_laser as ml
+    import voxelgym
+
+    if task_id in ml.prompts.TASKS:
+        return ""
+    spec = voxelgym.task(task_id)
+    return f"The task: {spec.summary}. {spec.description} "
 
 
 def chat_client(cfg: RunConfig):

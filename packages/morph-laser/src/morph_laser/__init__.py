@@ -6,6 +6,7 @@ control schedule works with it; ``ChatClient`` speaks the chat-completions proto
 standard library alone; ``parse_grid`` reads a design out of free text.
 """
 
+from morph_laser import prompts
 from morph_laser.chat import API_KEY_ENV, ChatClient, ChatError
 from morph_laser.parse import parse_grid
 from morph_laser.prompts import user_prompt
@@ -23,5 +24,6 @@ __all__ = [
     "LaserSearch",
     "__version__",
     "parse_grid",
+    "prompts",
     "user_prompt",
 ]

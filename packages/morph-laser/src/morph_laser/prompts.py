@@ -83,17 +83,31 @@ def grid_text(grid: np.ndarray) -> str:
     return str(np.asarray(grid, dtype=np.int64).tolist())
 
 
-def user_prompt(task: str, shots: list[tuple[np.ndarray, float]], target: float) -> str:
+def task_words(task: str, task_text: str = "") -> str:
+    """The prompt's sentence on the task: ``task_text`` when given (any task, in the words
+    of its definition), else LASeR's own text for the four tasks it was published with."""
+    if task_text:
+        return task_text if task_text.endswith(" ") else task_text + " "
+    if task not in TASKS:
+        raise ValueError(
+            f"no LASeR prompt for task {task!r}; pass task_text (codesign writes it from the "
+            f"task's definition in voxelgym) or use one of {', '.join(TASKS)}"
+        )
+    return TASKS[task]
+
+
+def user_prompt(
+    task: str, shots: list[tuple[np.ndarray, float]], target: float, task_text: str = ""
+) -> str:
     """The proposal request: robot, simulation, task, rules, ``shots`` (ascending fitness),
     hints and the target fitness."""
-    if task not in TASKS:
-        raise ValueError(f"no LASeR prompt for task {task!r}; tasks: {', '.join(TASKS)}")
+    words = task_words(task, task_text)
     ordered = sorted(shots, key=lambda shot: shot[1])
     examples = "; ".join(f"{grid_text(g)}, {f:.3f}" for g, f in ordered)
     return (
         ROBOT
         + SIMULATION
-        + TASKS[task]
+        + words
         + RULES
         + "Evaluated solutions, each followed by its fitness, separated by semicolons, in "
         + f"ascending order of fitness (higher is better): {examples}. "

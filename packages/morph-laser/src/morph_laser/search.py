@@ -34,6 +34,9 @@ class LaserConfig:
 
     task: str
     """The task the prompts describe (``Walker-v0``, ``Carrier-v0``, ...)."""
+    task_text: str = ""
+    """The prompt's sentence on the task; empty: LASeR's own words, which exist for
+    Walker-v0, Carrier-v0, Pusher-v0 and BridgeWalker-v0."""
     warmup_generations: int = 4
     """Generations whose offspring are GA mutants."""
     calls_per_generation: int = 200
@@ -64,8 +67,7 @@ class LaserConfig:
     """Sampling parameters of the reflection calls."""
 
     def __post_init__(self) -> None:
-        if self.task not in prompts.TASKS:
-            raise ValueError(f"no LASeR prompt for task {self.task!r}")
+        prompts.task_words(self.task, self.task_text)  # a ValueError when there are none
         if self.warmup_generations < 0 or self.calls_per_generation < 0:
             raise ValueError("warmup_generations and calls_per_generation must be >= 0")
         if not 0 <= self.reflect_probability <= 1:
@@ -141,7 +143,7 @@ class LaserSearch(me.Population):
         c, laser = self.config, self.laser
         log = LaserLog(self.generation)
         pool = np.array([self.history[i].body.ravel() for i in sorted(self.fitness)])
-        user = prompts.user_prompt(laser.task, self._shots(), self.target())
+        user = prompts.user_prompt(laser.task, self._shots(), self.target(), laser.task_text)
         messages = [{"role": "system", "content": prompts.SYSTEM},
                     {"role": "user", "content": user}]  # fmt: skip
         while (

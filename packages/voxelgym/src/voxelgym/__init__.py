@@ -1,41 +1,50 @@
 """voxelgym: Evolution Gym's tasks as gymnasium envs on the voxelsim engine.
 
-Importing the package registers ``voxelgym/Walker-v0``, ``voxelgym/Carrier-v0``,
-``voxelgym/Pusher-v0`` and ``voxelgym/BridgeWalker-v0`` (500-step limit).
+Every task is one entry of :data:`voxelgym.TASKS` (see :mod:`voxelgym.taskspec` and the
+task modules of :mod:`voxelgym.suite`); importing the package registers each of them with
+gymnasium as ``voxelgym/<EvoGym id>`` (``voxelgym/Walker-v0``, ...) with EvoGym's step limit.
 """
 
 import gymnasium as gym
 
-from voxelgym._tasks import TASKS, task
-from voxelgym.envs import BridgeWalkerEnv, CarrierEnv, PusherEnv, VoxelEnv, WalkerEnv
+from voxelgym import taskspec
+from voxelgym.envs import ENV_CLASSES, VoxelEnv, env_class
 from voxelgym.render import Camera, render_world, save_animation
+from voxelgym.taskspec import ALIASES, TASKS, Task, task
 from voxelgym.vector import VoxelVectorEnv
 
 __version__ = "0.1.0"
 
 NAMESPACE = "voxelgym"
-MAX_EPISODE_STEPS = 500
+
+
+def _register(task_id: str, cls: type[VoxelEnv], steps: int) -> None:
+    env_id = f"{NAMESPACE}/{task_id}"
+    if env_id not in gym.registry:
+        gym.register(id=env_id, entry_point=cls, max_episode_steps=steps)
 
 
 def register_envs() -> None:
-    """Register the four tasks under the ``voxelgym/`` namespace (idempotent)."""
-    for name, cls in (
-        ("Walker-v0", "WalkerEnv"),
-        ("Carrier-v0", "CarrierEnv"),
-        ("Pusher-v0", "PusherEnv"),
-        ("BridgeWalker-v0", "BridgeWalkerEnv"),
-    ):
-        env_id = f"{NAMESPACE}/{name}"
-        if env_id not in gym.registry:
-            gym.register(
-                id=env_id, entry_point=f"voxelgym.envs:{cls}", max_episode_steps=MAX_EPISODE_STEPS
-            )
+    """Register every task (and alias) under the ``voxelgym/`` namespace (idempotent)."""
+    for task_id, cls in ENV_CLASSES.items():
+        _register(task_id, cls, TASKS[task_id].max_episode_steps)
+    for alias, target in ALIASES.items():
+        _register(alias, ENV_CLASSES[target], TASKS[target].max_episode_steps)
+
+
+def add_task(spec: Task) -> type[VoxelEnv]:
+    """Add a task of your own: into :data:`TASKS`, as an env class, and with gymnasium as
+    ``voxelgym/<id>``; the vector env, ``max_dims`` and codesign then know it too."""
+    taskspec.register_task(spec)
+    cls = env_class(spec)
+    ENV_CLASSES[spec.id] = cls
+    _register(spec.id, cls, spec.max_episode_steps)
+    return cls
 
 
 def env_id(task_name: str) -> str:
-    """Registered id of a bare EvoGym task name: ``"Carrier-v0"`` -> ``"voxelgym/Carrier-v0"``."""
-    task(task_name)  # raises for unknown names
-    return f"{NAMESPACE}/{task_name}"
+    """Registered id of a task name: ``"Carrier-v0"`` -> ``"voxelgym/Carrier-v0"``."""
+    return f"{NAMESPACE}/{task(task_name).id}"
 
 
 def max_dims(task_name: str, shape: tuple[int, int] = (5, 5)) -> tuple[int, int]:
@@ -58,19 +67,29 @@ def max_dims(task_name: str, shape: tuple[int, int] = (5, 5)) -> tuple[int, int]
 
 register_envs()
 
+
+def __getattr__(name: str):
+    """The task env classes by name (``voxelgym.WalkerEnv``, ``voxelgym.BalancerV1Env``)."""
+    for cls in ENV_CLASSES.values():
+        if cls.__name__ == name:
+            return cls
+    raise AttributeError(f"module 'voxelgym' has no attribute {name!r}")
+
+
 __all__ = [
+    "ALIASES",
     "TASKS",
-    "BridgeWalkerEnv",
     "Camera",
-    "CarrierEnv",
-    "PusherEnv",
+    "Task",
     "VoxelEnv",
     "VoxelVectorEnv",
-    "WalkerEnv",
     "__version__",
+    "add_task",
     "env_id",
     "max_dims",
     "register_envs",
     "render_world",
     "save_animation",
+    "task",
+    "taskspec",
 ]

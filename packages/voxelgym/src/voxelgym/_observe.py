@@ -1,7 +1,14 @@
-"""One numba pass computing observations and centres of mass of many worlds (physics §6, 7).
+"""One numba pass computing the observations and measurements of many worlds (physics §6, 7).
 
-Both the single env and the vector env use it, so their numbers are identical; in the vector
-env it replaces a dozen small numpy calls per env and step.
+A task's observation is a list of pieces and its reward reads a list of measurements (see
+:mod:`voxelgym.taskspec`); each env compiles them into rows of small integer programs, which
+this kernel runs for every env of a simulator at once. The single env and the vector env run
+the same kernel, so their numbers are identical; in the vector env it replaces a dozen small
+numpy calls per env and step.
+
+Program rows: ``ops[i, j] = (code, a, b, c, d)`` with ``op_float[i, j]``; ``a`` and ``b``
+are object slots (rows of ``ranges[i]``, the point ranges of the env's named objects),
+``c`` a count and ``d`` a distance in voxels. Measurement rows: ``mops[i, j] = (code, a)``.
 """
 
 from __future__ import annotations
@@ -11,7 +18,12 @@ import math
 import numba
 import numpy as np
 
-WALKER, BOX, BRIDGE = 0, 1, 2
+# observation pieces
+VEL, POS, OFFSET, REL, ORIENT, FLOOR, CEIL, VALUE, GOAL_DX = range(9)
+# measurements
+M_COM, M_ORIENT, M_HULL, M_SPAN_X, M_SPAN_Y = range(5)
+
+VOXEL = 0.1  # EvoGym's VOXEL_SIZE: its sight distances count voxels
 
 
 @numba.njit(cache=True, nogil=True, error_model="numpy")
@@ -57,37 +69,148 @@ def _orientation(pos, init, lo, hi):
 
 
 @numba.njit(cache=True, nogil=True, error_model="numpy")
-def observe(pos, vel, init, robot, box, kind, envs, obs, com, bound):
-    """For each env ``i`` in ``envs``: observation into ``obs[i]`` (clipped to +-bound, rest
-    left as is) and ``com[i] = (robot x, robot y, box x, box y)`` (NaN without a box).
+def _ccw(ax, ay, bx, by, cx, cy):
+    """EvoGym's turn test of its convex hull (``ShapeBase.CCW``, ``>=`` included)."""
+    return (cy - ay) * (bx - ax) >= (by - ay) * (cx - ax)
 
-    ``robot`` and ``box`` are ``(n, 2)`` point ranges in the snapshot arrays (box -1 if none).
-    """
+
+@numba.njit(cache=True, nogil=True, error_model="numpy")
+def _hull_area(pos, lo, hi):
+    """Signed area of the convex hull of points ``lo:hi`` as EvoGym computes it (physics
+    §7): its gift-wrapping march from the first leftmost point, then the shoelace sum."""
+    n = hi - lo
+    start = lo
+    for p in range(lo, hi):
+        if pos[p, 0] < pos[start, 0]:
+            start = p
+    hull = np.empty(n + 1, dtype=np.int64)
+    count = 0
+    on_hull = start
+    while count < n + 1:
+        hull[count] = on_hull
+        end = lo
+        for j in range(lo + 1, hi):
+            same = pos[end, 0] == pos[on_hull, 0] and pos[end, 1] == pos[on_hull, 1]
+            if same or not _ccw(pos[j, 0], pos[j, 1], pos[on_hull, 0], pos[on_hull, 1],
+                                pos[end, 0], pos[end, 1]):  # fmt: skip
+                end = j
+        count += 1
+        on_hull = end
+        if pos[end, 0] == pos[hull[0], 0] and pos[end, 1] == pos[hull[0], 1]:
+            break
+    area = 0.0
+    for i in range(count):
+        a, b = hull[i], hull[(i + 1) % count]
+        area += pos[a, 0] * pos[b, 1] - pos[b, 0] * pos[a, 1]
+    return 0.5 * area
+
+
+@numba.njit(cache=True, nogil=True, error_model="numpy")
+def _span(pos, lo, hi, k):
+    low, high = pos[lo, k], pos[lo, k]
+    for p in range(lo + 1, hi):
+        low = min(low, pos[p, k])
+        high = max(high, pos[p, k])
+    return high - low
+
+
+@numba.njit(cache=True, nogil=True, error_model="numpy")
+def _sight(pos, lo, hi, ranges_i, first, count, reach, sight_range, below, out, k, bound):
+    """EvoGym's floor (``below``) or ceiling sight of the object ``lo:hi``: for each voxel
+    column within ``reach`` of its COM, the distance to the highest terrain point below (the
+    lowest above) its COM, at most ``sight_range`` voxels; terrain is the objects in slots
+    ``first .. first + count`` (physics §7)."""
+    cx, cy = _mean(pos, lo, hi, 0), _mean(pos, lo, hi, 1)
+    width = 2 * reach + 1
+    limit = sight_range * VOXEL
+    found = np.zeros(width, dtype=np.bool_)
+    level = np.empty(width)
+    left = cx - (reach + 0.5) * VOXEL
+    right = cx + (reach + 0.5) * VOXEL
+    for s in range(first, first + count):
+        for p in range(ranges_i[s, 0], ranges_i[s, 1]):
+            tx, ty = pos[p, 0], pos[p, 1]
+            if not (tx > left and tx < right) or (below and not ty < cy):
+                continue
+            if not below and not ty > cy:
+                continue
+            for t in range(width):
+                col = t - reach
+                if tx > cx + (col - 0.5) * VOXEL and tx < cx + (col + 0.5) * VOXEL:
+                    if not found[t] or (ty > level[t] if below else ty < level[t]):
+                        level[t] = ty
+                    found[t] = True
+    for t in range(width):
+        # nothing in sight: EvoGym's start value, sight_range voxels below (above)
+        d = (cy - level[t] if below else level[t] - cy) if found[t] else limit
+        d = min(max(d, 0.0), limit)
+        out[k + t] = min(max(d, -bound), bound)
+    return width
+
+
+@numba.njit(cache=True, nogil=True, error_model="numpy")
+def observe(pos, vel, init, ranges, ops, op_count, op_float, mops, mop_count, values, envs,
+            obs, meas, bound):  # fmt: skip
+    """For each env ``i`` in ``envs``: its observation into ``obs[i]`` (entries clipped to
+    +-bound, the rest of the row left as is) and its measurements into ``meas[i]``."""
     for j in range(envs.shape[0]):
         i = envs[j]
-        lo, hi = robot[i, 0], robot[i, 1]
-        n = hi - lo
-        rx, ry = _mean(pos, lo, hi, 0), _mean(pos, lo, hi, 1)
-        vx, vy = _mean(vel, lo, hi, 0), _mean(vel, lo, hi, 1)
-        com[i, 0], com[i, 1], com[i, 2], com[i, 3] = rx, ry, np.nan, np.nan
-        head = [vx, vy]
-        if kind[i] == BOX:
-            b0, b1 = box[i, 0], box[i, 1]
-            bx, by = _mean(pos, b0, b1, 0), _mean(pos, b0, b1, 1)
-            com[i, 2], com[i, 3] = bx, by
-            head = [vx, vy, bx - rx, by - ry, _mean(vel, b0, b1, 0), _mean(vel, b0, b1, 1)]
-        elif kind[i] == BRIDGE:
-            head = [vx, vy, _orientation(pos, init, lo, hi)]
-        h = len(head)
-        for k in range(h):
-            obs[i, k] = min(max(head[k], -bound), bound)
-        for p in range(n):
-            obs[i, h + p] = min(max(pos[lo + p, 0] - rx, -bound), bound)
-            obs[i, h + n + p] = min(max(pos[lo + p, 1] - ry, -bound), bound)
-
-
-def observe_worlds(sim, robot, box, kind, envs, obs, com, bound) -> None:
-    """Run :func:`observe` for worlds ``envs`` of ``sim`` at its current snapshot."""
-    pos, vel = sim.snapshot("current")
-    init, _ = sim.snapshot("initial")
-    observe(pos, vel, init, robot, box, kind, np.asarray(envs, dtype=np.int64), obs, com, bound)
+        row = obs[i]
+        k = 0
+        for o in range(op_count[i]):
+            code, a, b, c, d = ops[i, o, 0], ops[i, o, 1], ops[i, o, 2], ops[i, o, 3], ops[i, o, 4]
+            lo, hi = ranges[i, a, 0], ranges[i, a, 1]
+            if code == VEL:
+                row[k] = min(max(_mean(vel, lo, hi, 0), -bound), bound)
+                row[k + 1] = min(max(_mean(vel, lo, hi, 1), -bound), bound)
+                k += 2
+            elif code == POS:
+                row[k] = min(max(_mean(pos, lo, hi, 0), -bound), bound)
+                row[k + 1] = min(max(_mean(pos, lo, hi, 1), -bound), bound)
+                k += 2
+            elif code == OFFSET:
+                lo2, hi2 = ranges[i, b, 0], ranges[i, b, 1]
+                dx = _mean(pos, lo, hi, 0) - _mean(pos, lo2, hi2, 0)
+                dy = _mean(pos, lo, hi, 1) - _mean(pos, lo2, hi2, 1)
+                row[k] = min(max(dx, -bound), bound)
+                row[k + 1] = min(max(dy, -bound), bound)
+                k += 2
+            elif code == REL:
+                n = hi - lo
+                rx, ry = _mean(pos, lo, hi, 0), _mean(pos, lo, hi, 1)
+                for p in range(n):
+                    row[k + p] = min(max(pos[lo + p, 0] - rx, -bound), bound)
+                    row[k + n + p] = min(max(pos[lo + p, 1] - ry, -bound), bound)
+                k += 2 * n
+            elif code == ORIENT:
+                row[k] = min(max(_orientation(pos, init, lo, hi), -bound), bound)
+                k += 1
+            elif code in (FLOOR, CEIL):
+                k += _sight(pos, lo, hi, ranges[i], b, c, d, op_float[i, o], code == FLOOR,
+                            row, k, bound)  # fmt: skip
+            elif code == VALUE:
+                row[k] = min(max(values[i, a], -bound), bound)
+                k += 1
+            elif code == GOAL_DX:
+                row[k] = min(max(values[i, b] - _mean(pos, lo, hi, 0), -bound), bound)
+                k += 1
+        m = 0
+        for o in range(mop_count[i]):
+            code, a = mops[i, o, 0], mops[i, o, 1]
+            lo, hi = ranges[i, a, 0], ranges[i, a, 1]
+            if code == M_COM:
+                meas[i, m] = _mean(pos, lo, hi, 0)
+                meas[i, m + 1] = _mean(pos, lo, hi, 1)
+                m += 2
+            elif code == M_ORIENT:
+                meas[i, m] = _orientation(pos, init, lo, hi)
+                m += 1
+            elif code == M_HULL:
+                meas[i, m] = _hull_area(pos, lo, hi)
+                m += 1
+            elif code == M_SPAN_X:
+                meas[i, m] = _span(pos, lo, hi, 0)
+                m += 1
+            elif code == M_SPAN_Y:
+                meas[i, m] = _span(pos, lo, hi, 1)
+                m += 1

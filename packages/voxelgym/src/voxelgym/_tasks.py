@@ -1,130 +1,227 @@
-"""The four EvoGym tasks: observations and rewards from simulator snapshots (physics §7).
+"""Running a :class:`~voxelgym.taskspec.Task` on worlds of a simulator (physics §6, 7).
 
-Everything here works on one world of a :class:`voxelsim.Simulator` at a time, reading the
-snapshot views, so that the single env and the vector env compute the same numbers.
+``task_world`` builds a task's world for a body; ``Programs`` compiles the observation and
+measurements of many envs into the integer programs of :mod:`voxelgym._observe` and runs
+them in one kernel call; ``EnvTask`` holds one env's episode state and turns measurements
+into reward and termination. The single env and the vector env share all of it.
 """
 
 from __future__ import annotations
 
-from collections.abc import Callable
-from dataclasses import dataclass
+import functools
+from collections.abc import Sequence
+from importlib import resources
+from pathlib import Path
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 import voxelsim as vs
 from voxelgym import _observe
+from voxelgym import taskspec as ts
 
 UNSTABLE_PENALTY = 3.0
 OBS_BOUND = 100.0
-GOAL_BONUS = 1.0
+WORLDS = Path(str(resources.files("voxelgym") / "worlds"))
 
 
-@dataclass(frozen=True)
-class Task:
-    """What distinguishes one EvoGym task from another."""
-
-    name: str
-    world: Callable[..., list[vs.WorldObject]]
-    goal_x: float  # robot COM x beyond which the episode ends with +1
-    package: bool  # the world has a box named "package"
-    orientation: bool  # the observation carries the robot orientation (BridgeWalker)
-
-    def head_dim(self) -> int:
-        """Observation entries before the 2n relative positions."""
-        return 6 if self.package else (3 if self.orientation else 2)
+@functools.cache
+def world_file(name: str) -> tuple[vs.WorldObject, ...]:
+    """The objects of a shipped world file (read once per process)."""
+    return tuple(vs.worldfile.read_world(WORLDS / name))
 
 
-TASKS = {
-    "Walker-v0": Task("Walker-v0", vs.worlds.walker, 9.9, False, False),
-    "Carrier-v0": Task("Carrier-v0", vs.worlds.carrier, 9.9, True, False),
-    "Pusher-v0": Task("Pusher-v0", vs.worlds.pusher, 9.9, True, False),
-    "BridgeWalker-v0": Task("BridgeWalker-v0", vs.worlds.bridge_walker, 6.0, False, True),
+def task_world(
+    spec: ts.Task,
+    body: ArrayLike,
+    connections: ArrayLike | None = None,
+    layout: dict[str, tuple[int, int]] | None = None,
+) -> list[vs.WorldObject]:
+    """The objects of ``spec``'s world with ``body`` placed as EvoGym places it.
+
+    ``layout`` moves named objects (a randomised reset). A body whose array overlaps an
+    occupied cell (EvoGym's rule: the whole array, empty cells included) is refused with
+    one line naming the task and the cell."""
+    if isinstance(body, str | bytes) or body is None:
+        raise ValueError(f"body must be a 2-D grid of material codes 0..4, got {body!r}")
+    objects = list(world_file(spec.world))
+    for placed in spec.objects:
+        (obj,) = world_file(placed.file)
+        objects.append(vs.worldfile.place(obj, placed.name, placed.x, placed.y))
+    if layout:
+        objects = [
+            vs.worldfile.place(o, o.name, *layout[o.name]) if o.name in layout else o
+            for o in objects
+        ]
+    robot = vs.WorldObject("robot", body, *spec.robot_at, connections)
+    if not robot.is_robot:
+        raise ValueError("the robot body has no actuator (material 3 or 4): it cannot move")
+    _check_free(spec, robot, objects)
+    return [robot, *objects]
+
+
+def _check_free(spec: ts.Task, robot: vs.WorldObject, objects: Sequence[vs.WorldObject]):
+    h, w = robot.structure.shape
+    x0, y0 = robot.x, robot.y
+    for obj in objects:
+        oh, _ow = obj.structure.shape
+        rows, cols = np.nonzero(obj.structure)
+        xs, ys = obj.x + cols, obj.y + (oh - 1 - rows)
+        inside = (xs >= x0) & (xs < x0 + w) & (ys >= y0) & (ys < y0 + h)
+        if inside.any():
+            k = int(np.flatnonzero(inside)[0])
+            raise ValueError(
+                f"{spec.id}: a {h}x{w} body at cell ({x0}, {y0}) overlaps {obj.name!r} at cell "
+                f"({int(xs[k])}, {int(ys[k])}); the task's world leaves room for bodies up to "
+                "the size that fits there"
+            )
+
+
+# ---------------------------------------------------------------------------- programs
+_PIECE_CODES = {
+    ts.Velocity: _observe.VEL,
+    ts.Position: _observe.POS,
+    ts.Offset: _observe.OFFSET,
+    ts.Relative: _observe.REL,
+    ts.Orientation: _observe.ORIENT,
+    ts.FloorSight: _observe.FLOOR,
+    ts.CeilingSight: _observe.CEIL,
+    ts.EpisodeValue: _observe.VALUE,
+    ts.GoalOffset: _observe.GOAL_DX,
+}
+_MEASURE_CODES = {
+    ts.Com: _observe.M_COM,
+    ts.Heading: _observe.M_ORIENT,
+    ts.HullArea: _observe.M_HULL,
 }
 
 
-def task(name: str) -> Task:
-    """The :class:`Task` called ``name`` (bare EvoGym id, e.g. ``"Carrier-v0"``)."""
-    try:
-        return TASKS[name]
-    except KeyError:
-        raise ValueError(f"unknown task {name!r}; known: {sorted(TASKS)}") from None
+def _compile(spec: ts.Task, sim: vs.Simulator, world: int):
+    """One env's program: object slots (point ranges), observation ops, measurement ops."""
+    slots: list[str] = list(spec.named_objects())
+    ops, floats = [], []
+    for piece in spec.observation:
+        code = _PIECE_CODES[type(piece)]
+        if isinstance(piece, ts.FloorSight | ts.CeilingSight):
+            first = len(slots)
+            slots.extend(piece.terrain)
+            ops.append((code, slots.index(piece.name), first, len(piece.terrain), piece.reach))
+            floats.append(float(piece.sight_range))
+        elif isinstance(piece, ts.Offset):
+            ops.append((code, slots.index(piece.name), slots.index(piece.origin), 0, 0))
+            floats.append(0.0)
+        elif isinstance(piece, ts.EpisodeValue):
+            ops.append((code, piece.index, 0, 0, 0))
+            floats.append(0.0)
+        elif isinstance(piece, ts.GoalOffset):
+            ops.append((code, slots.index(piece.name), piece.index, 0, 0))
+            floats.append(0.0)
+        else:
+            ops.append((code, slots.index(piece.name), 0, 0, 0))
+            floats.append(0.0)
+    mops = []
+    for m in spec.measures:
+        if isinstance(m, ts.Span):
+            code = _observe.M_SPAN_X if m.axis == 0 else _observe.M_SPAN_Y
+        else:
+            code = _MEASURE_CODES[type(m)]
+        mops.append((code, slots.index(m.name)))
+    ranges = []
+    for name in slots:
+        sl = sim.object_slice(world, name)
+        ranges.append((sl.start, sl.stop))
+    points = {n: hi - lo for n, (lo, hi) in zip(slots, ranges, strict=True)}
+    return ranges, ops, floats, mops, spec.observation_size(points)
 
 
-class Tracker:
-    """Observation and reward of one world of a simulator (physics §6 and 7)."""
+def _stack(rows: list[list[tuple]], width: int, fill=0, dtype=np.int64) -> np.ndarray:
+    longest = max((len(r) for r in rows), default=0)
+    out = np.full((len(rows), max(longest, 1), width), fill, dtype=dtype)
+    for i, r in enumerate(rows):
+        if r:
+            out[i, : len(r)] = r
+    return out
 
-    def __init__(self, sim: vs.Simulator, world: int, spec: Task) -> None:
-        self.sim, self.world, self.task = sim, world, spec
-        self.robot = sim.object_slice(world, "robot")
-        self.box = sim.object_slice(world, "package") if spec.package else None
-        self.n_points = self.robot.stop - self.robot.start
-        self.obs_dim = spec.head_dim() + 2 * self.n_points
-        self.kind = (
-            _observe.BOX
-            if spec.package
-            else (_observe.BRIDGE if spec.orientation else _observe.WALKER)
+
+class Programs:
+    """The compiled observation and measurements of every world of a simulator."""
+
+    def __init__(self, sim: vs.Simulator, specs: Sequence[ts.Task]) -> None:
+        self.sim = sim
+        compiled = [_compile(s, sim, i) for i, s in enumerate(specs)]
+        self.ranges = _stack([c[0] for c in compiled], 2)
+        self.ops = _stack([c[1] for c in compiled], 5)
+        self.op_count = np.array([len(c[1]) for c in compiled], dtype=np.int64)
+        floats = [[(f,) for f in c[2]] for c in compiled]
+        self.op_float = _stack(floats, 1, 0.0, np.float64)[:, :, 0]
+        self.mops = _stack([c[3] for c in compiled], 2)
+        self.mop_count = np.array([len(c[3]) for c in compiled], dtype=np.int64)
+        self.obs_dims = np.array([c[4] for c in compiled], dtype=np.int64)
+        self.meas_dims = np.array(
+            [sum(ts.measure_size(m) for m in s.measures) for s in specs], dtype=np.int64
         )
-        box = (self.box.start, self.box.stop) if self.box is not None else (-1, -1)
-        self.ranges = np.array([[self.robot.start, self.robot.stop]]), np.array([box])
-        self._obs = np.zeros((1, self.obs_dim))
-        self._com = np.zeros((1, 4))
-        self._kind, self._one = np.array([self.kind]), np.zeros(1, dtype=np.int64)
+        self.values = np.zeros((len(specs), max([s.n_values for s in specs] + [1])))
+        self.meas = np.zeros((len(specs), max(int(self.meas_dims.max(initial=0)), 1)))
 
-    def observe_com(self) -> tuple[np.ndarray, tuple[float, float, float], np.ndarray]:
-        """Observation (float64, clipped to the observation bounds), the COMs used by the
-        rewards and the robot COM (x, y), at the current snapshot."""
-        robot, box = self.ranges
-        _observe.observe_worlds(
-            self.sim, robot, box, self._kind, self._one, self._obs, self._com, OBS_BOUND
-        )
-        c = self._com[0]
-        return self._obs[0].copy(), (c[0], c[2], c[3]), c[:2].copy()
+    def run(self, envs: ArrayLike, obs: np.ndarray) -> None:
+        """Observations of ``envs`` into ``obs`` and their measurements into ``self.meas``,
+        at the simulator's current snapshot."""
+        pos, vel = self.sim.snapshot("current")
+        init, _ = self.sim.snapshot("initial")
+        _observe.observe(
+            pos, vel, init, self.ranges, self.ops, self.op_count, self.op_float, self.mops,
+            self.mop_count, self.values, np.asarray(envs, dtype=np.int64), obs, self.meas,
+            OBS_BOUND,
+        )  # fmt: skip
 
-    def coms(self) -> tuple[float, float, float]:
-        """Robot COM x, package COM x and y (NaN without a package) at the current snapshot."""
-        return self.observe_com()[1]
 
-    def reward(
-        self, before: tuple[float, float, float], after: tuple[float, float, float]
-    ) -> float:
-        """Per-step reward from the COMs before and after the step (physics §7.1-7.4)."""
-        rx0, bx0, by0 = before
-        rx1, bx1, by1 = after
-        name = self.task.name
-        if name == "Carrier-v0":
-            r = 0.5 * (bx1 - bx0) + 0.5 * (rx1 - rx0)
-            if by1 < 0.3:
-                r += 10.0 * (by1 - by0)
-            return r
-        if name == "Pusher-v0":
-            r = 0.75 * (bx1 - bx0) + 0.5 * (rx1 - rx0) + (abs(rx0 - bx0) - abs(rx1 - bx1))
-            if by1 < 0.0:
-                r += 10.0 * (by1 - by0)
-            return r
-        return rx1 - rx0
+class EnvTask:
+    """One env's task at run time: episode state, reward and termination."""
 
-    def outcome(
-        self,
-        before: tuple[float, float, float],
-        after: tuple[float, float, float],
-        unstable: bool,
-    ) -> tuple[float, bool]:
-        """The step's reward and whether the episode ends (physics §7): the task reward, minus
-        ``UNSTABLE_PENALTY`` and the end if the simulator found the step unstable, plus
-        ``GOAL_BONUS`` and the end once the robot's COM passes the task's goal x."""
-        r = self.reward(before, after)
-        terminated = bool(unstable)
-        if unstable:
-            r -= UNSTABLE_PENALTY
-        if after[0] > self.task.goal_x:
-            r += GOAL_BONUS
-            terminated = True
-        return r, terminated
+    def __init__(self, spec: ts.Task, programs: Programs, world: int) -> None:
+        self.spec, self.programs, self.world = spec, programs, world
+        self.obs_dim = int(programs.obs_dims[world])
+        self.meas_dim = int(programs.meas_dims[world])
+        self.episode = None
+        self.com_at: dict[str, int] = {}  # object name -> its COM's offset in the measurements
+        k = 0
+        for m in spec.measures:
+            if isinstance(m, ts.Com):
+                self.com_at.setdefault(m.name, k)
+            k += ts.measure_size(m)
+
+    def new_episode(self, rng: np.random.Generator, state=None) -> None:
+        """Fresh episode state: ``state`` if given, else drawn from ``rng`` where the task
+        makes one."""
+        if state is not None:
+            self.episode = state
+        else:
+            self.episode = self.spec.new_episode(rng) if self.spec.new_episode else None
+        self._write_values()
+
+    def _write_values(self) -> None:
+        if self.spec.values is not None:
+            vals = self.spec.values(self.episode)
+            self.programs.values[self.world, : len(vals)] = vals
+
+    def measures(self) -> list[float]:
+        """This env's measurements at the last kernel run, as plain floats."""
+        return self.programs.meas[self.world, : self.meas_dim].tolist()
+
+    def outcome(self, before: list[float], after: list[float], unstable: bool):
+        """Reward and termination of a step from the measurements before and after it."""
+        reward, terminated = self.spec.outcome(before, after, unstable, self.episode)
+        self._write_values()
+        return float(reward), bool(terminated or unstable)
+
+    def com(self, name: str) -> np.ndarray | None:
+        """The COM of a measured object at the last kernel run (None if not measured)."""
+        k = self.com_at.get(name)
+        return None if k is None else self.programs.meas[self.world, k : k + 2].copy()
 
     def info(self, unstable: bool) -> dict:
-        """Extras for ``info``: robot COM, package COM (if any), whether it was unstable."""
-        c = self._com[0]
-        out = {"robot_com": c[:2].copy(), "unstable": bool(unstable)}
-        if self.box is not None:
-            out["package_com"] = c[2:].copy()
+        """Extras for ``info``: the COM of every measured object, and whether the step was
+        unstable."""
+        out = {f"{name}_com": self.com(name) for name in self.com_at}
+        out["unstable"] = bool(unstable)
         return out

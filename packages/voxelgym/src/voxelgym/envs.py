@@ -1,4 +1,5 @@
-"""Gymnasium envs for the EvoGym tasks on the voxelsim engine."""
+"""Gymnasium envs for the EvoGym tasks on the voxelsim engine: one class per task of
+:data:`voxelgym.taskspec.TASKS`, generated with its documentation from the task's entry."""
 
 from __future__ import annotations
 
@@ -10,6 +11,7 @@ from numpy.typing import ArrayLike
 
 import voxelsim as vs
 from voxelgym import _tasks
+from voxelgym import taskspec as ts
 from voxelgym.render import Camera, render_world
 
 ACTION_LOW, ACTION_HIGH = vs.constants.ACTION_MIN, vs.constants.ACTION_MAX  # physics §3.1
@@ -30,11 +32,11 @@ def check_action(action: ArrayLike, n: int) -> np.ndarray:
     return a
 
 
-def build_task_world(spec: _tasks.Task, body: ArrayLike, connections: ArrayLike | None):
-    """The world of ``spec`` for ``body``, with body errors raised as clear ValueErrors."""
-    if isinstance(body, str | bytes) or body is None:
-        raise ValueError(f"body must be a 2-D grid of material codes 0..4, got {body!r}")
-    return vs.build_world(spec.world(body, connections))
+def build_task_world(
+    spec: ts.Task, body: ArrayLike, connections: ArrayLike | None, layout=None
+) -> vs.WorldModel:
+    """The world model of ``spec`` for ``body``, with body errors raised as clear ValueErrors."""
+    return vs.build_world(_tasks.task_world(spec, body, connections, layout))
 
 
 class VoxelEnv(gym.Env):
@@ -50,12 +52,15 @@ class VoxelEnv(gym.Env):
         render_mode: str | None = None,
         action_shift: bool = False,
     ) -> None:
-        self.task = _tasks.task(self.task_name)
+        self.task = ts.task(self.task_name)
         if render_mode not in (None, "rgb_array"):
             raise ValueError(f"render_mode must be None or 'rgb_array', got {render_mode!r}")
         self.body = np.array(body)
-        self.sim = vs.Simulator([build_task_world(self.task, body, connections)])
-        self.tracker = _tasks.Tracker(self.sim, 0, self.task)
+        self.connections = connections
+        self._layout = self.task.layout(np.random.default_rng(0)) if self.task.layout else None
+        self.sim = vs.Simulator([build_task_world(self.task, body, connections, self._layout)])
+        self.programs = _tasks.Programs(self.sim, [self.task])
+        self.runtime = _tasks.EnvTask(self.task, self.programs, 0)
         self.n_actuators = int(self.sim.n_actuators[0])
         self.action_shift = bool(action_shift)
         shift = 1.0 if self.action_shift else 0.0
@@ -63,180 +68,156 @@ class VoxelEnv(gym.Env):
             ACTION_LOW - shift, ACTION_HIGH - shift, (self.n_actuators,), np.float32
         )
         self.observation_space = gym.spaces.Box(
-            -OBS_BOUND, OBS_BOUND, (self.tracker.obs_dim,), np.float32
+            -OBS_BOUND, OBS_BOUND, (self.runtime.obs_dim,), np.float32
         )
         self.render_mode = render_mode
         self.camera = Camera()
-        self._coms = self.tracker.coms()
+        self._obs = np.zeros((1, self.runtime.obs_dim))
+        self._measures: list[float] = []
+
+    def _observe(self) -> np.ndarray:
+        self.programs.run(np.zeros(1, dtype=np.int64), self._obs)
+        return self._obs[0].astype(np.float32)
 
     def reset(self, *, seed: int | None = None, options: dict | None = None):
-        """Back to the initial state (the tasks are deterministic: ``seed`` only seeds
-        ``self.np_random``)."""
+        """Back to the initial state. Tasks with a random layout or random goals draw them
+        from ``self.np_random`` (seeded by ``seed``); ``options={"layout": {name: (x, y)}}``
+        or ``options={"episode": state}`` sets them instead (to replay a given episode).
+        The other tasks are deterministic."""
         super().reset(seed=seed)
+        options = options or {}
+        unknown = sorted(set(options) - {"layout", "episode"})
+        if unknown:
+            raise ValueError(f"unknown reset option(s) {unknown}; known: layout, episode")
+        if self.task.layout is not None:
+            layout = options.get("layout") or self.task.layout(self.np_random)
+            if layout != self._layout:
+                model = build_task_world(self.task, self.body, self.connections, layout)
+                self.sim.set_layout(0, model)
+                self._layout = layout
+        elif "layout" in options:
+            raise ValueError(f"{self.task.id} has no random layout to set")
         self.sim.reset()
-        obs, self._coms, _ = self.tracker.observe_com()
-        return obs.astype(np.float32), self.tracker.info(False)
+        self.runtime.new_episode(self.np_random, options.get("episode"))
+        obs = self._observe()
+        self._measures = self.runtime.measures()
+        return obs, self.runtime.info(False)
 
     def step(self, action: ArrayLike):
         """One env step: 30 substeps of 1e-4 s with the given target length fractions."""
         a = check_action(action, self.n_actuators)
         if self.action_shift:
             a = a + 1.0
-        before = self._coms
+        before = self._measures
         unstable = bool(self.sim.step(a[None])[0])
-        obs, after, _ = self.tracker.observe_com()
-        self._coms = after
-        reward, terminated = self.tracker.outcome(before, after, unstable)
-        info = self.tracker.info(unstable)
-        return obs.astype(np.float32), float(reward), terminated, False, info
+        obs = self._observe()
+        self._measures = after = self.runtime.measures()
+        reward, terminated = self.runtime.outcome(before, after, unstable)
+        return obs, reward, terminated, False, self.runtime.info(unstable)
 
     def render(self) -> np.ndarray | None:
         """An RGB frame ``(H, W, 3)`` uint8 following the robot, when ``render_mode`` is set."""
         if self.render_mode != "rgb_array":
             return None
-        return render_world(self.sim, 0, self.camera)
+        return render_world(self.sim, 0, self.camera, self.task.tracked)
 
 
-_COMMON = """
+def _piece_rows(task: ts.Task) -> list[tuple[str, str, str]]:
+    """(size, what, unit) of every observation piece, for the env docstring's table."""
+    rows = []
+    for p in task.observation:
+        if isinstance(p, ts.Velocity):
+            rows.append(("2", f"{p.name} centre-of-mass velocity (x, y)", "sim units/s"))
+        elif isinstance(p, ts.Position):
+            rows.append(("2", f"{p.name} centre of mass (x, y)", "sim units"))
+        elif isinstance(p, ts.Offset):
+            rows.append(("2", f"{p.name} COM minus {p.origin} COM (x, y)", "sim units"))
+        elif isinstance(p, ts.Relative):
+            rows.append(("2n", f"x of each {p.name} point minus its COM x, then y", "sim units"))
+        elif isinstance(p, ts.Orientation):
+            rows.append(("1", f"{p.name} orientation since reset, [0, 2 pi], ccw", "radians"))
+        elif isinstance(p, ts.FloorSight | ts.CeilingSight):
+            where = "down to" if isinstance(p, ts.FloorSight) else "up to"
+            rows.append((str(2 * p.reach + 1), f"distance {where} {', '.join(p.terrain[:3])}"
+                         f"{' ...' if len(p.terrain) > 3 else ''} per voxel column within "
+                         f"{p.reach} of the {p.name} COM, at most {p.sight_range:g} voxels",
+                         "sim units"))  # fmt: skip
+        elif isinstance(p, ts.EpisodeValue):
+            rows.append(("1", f"episode value {p.index} (see Rewards)", ""))
+        elif isinstance(p, ts.GoalOffset):
+            rows.append(("1", f"episode value {p.index} minus the {p.name} COM x", "sim units"))
+    return rows
+
+
+def docstring(task: ts.Task) -> str:
+    """The env's documentation in gymnasium's sections, written from the task's entry."""
+    table = "\n".join(f"    | {n} | {w} | {u} |" for n, w, u in _piece_rows(task))
+    start = (
+        "Random: " + ("the object layout " if task.layout else "")
+        + ("the episode's goals " if task.new_episode and task.values else "")
+        + "are drawn from ``np_random`` at every reset."
+        if task.randomised and (task.layout or task.values)
+        else "Deterministic: the body at rest where the task places it."
+    )  # fmt: skip
+    return f"""{task.id}: {task.summary} (EvoGym ``{task.evogym_class.split(":")[1]}``).
+
+    ## Description
+    The robot's whole body array is placed with its bottom-left cell at grid cell
+    {task.robot_at} of the world ``{task.world}`` (EvoGym's world file).
+
     ## Action Space
     ``Box(0.6, 1.6, (n_actuators,), float32)``: one entry per actuator voxel (materials 3 and 4)
-    in row-major order, top row first. Each is the target length of the actuator's two driven
-    springs as a fraction of their rest length (3: width, 4: height); values are clipped to
-    [0.6, 1.6]. Float64 actions reach the engine unrounded. With ``action_shift=True`` the
-    space is ``Box(-0.4, 0.6)`` and 1 is added before clipping (the v1 EvoGym convention used
-    by the original PPO experiments, where policy output 0 means rest length).
+    in row-major order, top row first: the target length of its two driven springs as a
+    fraction of their rest length, clipped to [0.6, 1.6]. With ``action_shift=True`` the space
+    is ``Box(-0.4, 0.6)`` and 1 is added (the v1 EvoGym convention).
+
+    ## Observation Space
+    ``Box(-100, 100, ({task.head_size()} + 2n,), float32)``, n = number of robot points, in order:
+
+    | size | observation | unit |
+    | --- | --- | --- |
+{table}
+
+    ## Rewards
+    {task.description} An unstable step costs 3 and ends the episode.
+
+    ## Starting State
+    {start}
+
+    ## Episode End
+    Terminated by the task's goal or failure conditions (see Rewards) or an unstable step;
+    truncated after {task.max_episode_steps} steps.
 
     ## Arguments
-    ``gymnasium.make(ID, body=grid, connections=None, render_mode=None, action_shift=False)``:
-    ``body`` is a 2-D int grid of materials 0 empty, 1 rigid, 2 soft, 3 horizontal and
-    4 vertical actuator (row 0 on top), connected and with at least one actuator;
+    ``gymnasium.make("voxelgym/{task.id}", body=grid, connections=None, render_mode=None,
+    action_shift=False)``: ``body`` a 2-D int grid of materials 0 empty, 1 rigid, 2 soft,
+    3 horizontal and 4 vertical actuator (row 0 on top), connected, with an actuator;
     ``connections`` an optional ``(m, 2)`` list of glued cell index pairs (default: full
     connectivity); ``render_mode="rgb_array"`` draws frames without a display.
 
     ## Version History
-    - v0: EvoGym 2.0.0's task, re-implemented on voxelsim (returns match EvoGym's).
+    - v0/v1/v2 as EvoGym 2.0.0's task of the same id, re-implemented on voxelsim.
 """
 
 
-class WalkerEnv(VoxelEnv):
-    __doc__ = (
-        """Walker-v0: walk as far right as possible on flat ground (EvoGym ``WalkingFlat``).
-
-    ## Description
-    The robot starts at grid position (1, 1) on 100 fixed ground cells (x in [0, 10]).
-
-    ## Observation Space
-    ``Box(-100, 100, (2 + 2n,), float32)``, n = number of robot points:
-
-    | index | observation | unit |
-    | --- | --- | --- |
-    | 0-1 | robot centre-of-mass velocity (x, y) | sim units/s |
-    | 2 .. 2+n-1 | x of each robot point minus the robot COM x | sim units |
-    | 2+n .. 2+2n-1 | y of each robot point minus the robot COM y | sim units |
-
-    ## Rewards
-    The change of the robot COM x during the step; -3 if the step was unstable; +1 when the
-    robot COM x passes 9.9.
-
-    ## Starting State
-    Deterministic: the body at rest on the ground.
-
-    ## Episode End
-    Terminated when the robot COM x > 9.9 or the simulation becomes unstable; truncated after
-    500 steps.
-"""
-        + _COMMON
-    )
-    task_name = "Walker-v0"
+def env_class(task: ts.Task) -> type[VoxelEnv]:
+    """The env class of ``task`` (``Walker-v0`` -> ``WalkerEnv``, ``Balancer-v1`` ->
+    ``BalancerV1Env``)."""
+    base, version = task.id.rsplit("-", 1)
+    name = f"{base}Env" if version == "v0" else f"{base}{version.upper()}Env"
+    return type(name, (VoxelEnv,), {"__doc__": docstring(task), "task_name": task.id,
+                                    "__module__": __name__})  # fmt: skip
 
 
-_BOX_OBS = """
-    ## Observation Space
-    ``Box(-100, 100, (6 + 2n,), float32)``, n = number of robot points:
+def _define_classes() -> dict[str, type[VoxelEnv]]:
+    import voxelgym.suite  # noqa: F401  (fills the task table)
 
-    | index | observation | unit |
-    | --- | --- | --- |
-    | 0-1 | robot COM velocity (x, y) | sim units/s |
-    | 2-3 | package COM minus robot COM (x, y) | sim units |
-    | 4-5 | package COM velocity (x, y) | sim units/s |
-    | 6 .. 6+n-1 | x of each robot point minus the robot COM x | sim units |
-    | 6+n .. 6+2n-1 | y of each robot point minus the robot COM y | sim units |
-"""
+    out = {}
+    for task in ts.TASKS.values():
+        cls = env_class(task)
+        globals()[cls.__name__] = cls
+        out[task.id] = cls
+    return out
 
 
-class CarrierEnv(VoxelEnv):
-    __doc__ = (
-        """Carrier-v0: carry a soft box to the right (EvoGym ``CarrySmallRect``).
-
-    ## Description
-    Flat ground as in Walker; a 3 x 2 soft box at grid (3, 6) rests on a 5-tall robot at
-    (1, 1) (it falls onto whatever is below otherwise).
-"""
-        + _BOX_OBS
-        + """
-    ## Rewards
-    0.5 x change of the box COM x + 0.5 x change of the robot COM x; when the box COM y ends
-    the step below 0.3, also 10 x its change in y (a penalty for dropping it); -3 if unstable;
-    +1 when the robot COM x passes 9.9.
-
-    ## Starting State
-    Deterministic.
-
-    ## Episode End
-    Terminated when the robot COM x > 9.9 or unstable; truncated after 500 steps.
-"""
-        + _COMMON
-    )
-    task_name = "Carrier-v0"
-
-
-class PusherEnv(VoxelEnv):
-    __doc__ = (
-        """Pusher-v0: push a soft box to the right (EvoGym ``PushSmallRect``).
-
-    ## Description
-    Flat ground as in Walker; a 3 x 2 soft box at grid (8, 1) in front of the robot at (1, 1).
-"""
-        + _BOX_OBS
-        + """
-    ## Rewards
-    0.75 x change of the box COM x + 0.5 x change of the robot COM x + the decrease of the
-    robot-box distance in x; when the box falls off the terrain (COM y < 0), 10 x its change
-    in y; -3 if unstable; +1 when the robot COM x passes 9.9.
-
-    ## Starting State
-    Deterministic.
-
-    ## Episode End
-    Terminated when the robot COM x > 9.9 or unstable; truncated after 500 steps.
-"""
-        + _COMMON
-    )
-    task_name = "Pusher-v0"
-
-
-class BridgeWalkerEnv(VoxelEnv):
-    __doc__ = (
-        """BridgeWalker-v0: cross a soft rope bridge (EvoGym ``SoftBridge``).
-
-    ## Description
-    Fixed pillars hold 2-cell-thick soft deck spans that sag under load; the robot starts at
-    grid (2, 5) on the first span.
-
-    ## Observation Space
-    ``Box(-100, 100, (3 + 2n,), float32)``: robot COM velocity (2), robot orientation since
-    the start (1, radians in [0, 2 pi], counter-clockwise; EvoGym reports a small positive
-    number at reset), then the robot points' x and y relative to the COM (2n).
-
-    ## Rewards
-    The change of the robot COM x; -3 if unstable; +1 when the robot COM x passes 6.0.
-
-    ## Starting State
-    Deterministic.
-
-    ## Episode End
-    Terminated when the robot COM x > 6.0 or unstable; truncated after 500 steps.
-"""
-        + _COMMON
-    )
-    task_name = "BridgeWalker-v0"
+ENV_CLASSES = _define_classes()

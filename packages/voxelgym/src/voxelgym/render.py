@@ -21,13 +21,18 @@ COLORS = {
     4: (134, 183, 232),
     5: (90, 75, 65),
 }
-BOX_COLOR = (112, 173, 71)
+# Objects that are neither the robot nor fixed terrain (a package, a beam, blocks) each get
+# one colour of this cycle, by their order in the world, so that they can be told apart.
+OBJECT_COLORS = ((112, 173, 71), (165, 105, 189), (72, 160, 170), (214, 96, 77), (225, 190, 60))
+BOX_COLOR = OBJECT_COLORS[0]  # the first such object: Carrier's and Pusher's package
 SKY = (255, 255, 255)
 
 
 @dataclass
 class Camera:
-    """A view ``width`` x ``height`` sim units at ``ppu`` pixels per unit, following the robot."""
+    """A view ``width`` x ``height`` sim units at ``ppu`` pixels per unit. It follows the
+    tracked objects' mean centre of mass in x and, once that rises above the view's middle
+    or falls below it, in y; ``y0`` is the lowest the view's bottom edge goes."""
 
     width: float = 4.0
     height: float = 2.0
@@ -35,31 +40,45 @@ class Camera:
     y0: float = -0.3
 
 
-def render_world(sim: vs.Simulator, world: int, camera: Camera | None = None) -> np.ndarray:
-    """RGB frame ``(H, W, 3)`` uint8 of ``world``'s current snapshot, centred on the robot."""
+def render_world(
+    sim: vs.Simulator,
+    world: int,
+    camera: Camera | None = None,
+    tracked: Sequence[str] = ("robot",),
+) -> np.ndarray:
+    """RGB frame ``(H, W, 3)`` uint8 of ``world``'s current snapshot, centred on ``tracked``."""
     cam = camera or Camera()
     model = sim.models[world]
     pos = sim.positions(world)
     names = model.names
-    cx = float(sim.com(world, "robot")[0]) if "robot" in names else float(pos[:, 0].mean())
-    x0 = cx - cam.width / 2
+    follow = [n for n in tracked if n in names]
+    centre = np.mean([sim.com(world, n) for n in follow], axis=0) if follow else pos.mean(axis=0)
+    x0 = float(centre[0]) - cam.width / 2
+    y_bottom = max(cam.y0, float(centre[1]) - cam.height / 2)
     W, H = round(cam.width * cam.ppu), round(cam.height * cam.ppu)
     img = Image.new("RGB", (W, H), SKY)
     draw = ImageDraw.Draw(img)
 
     def px(p):
-        return [((x - x0) * cam.ppu, H - (y - cam.y0) * cam.ppu) for x, y in p]
+        return [((x - x0) * cam.ppu, H - (y - y_bottom) * cam.ppu) for x, y in p]
 
+    fixed = [bool((info.structure[info.structure > 0] == 5).all()) for info in model.objects]
+    tint, k = {}, 0
+    for i, info in enumerate(model.objects):
+        if not info.is_robot and not fixed[i]:
+            tint[i] = OBJECT_COLORS[k % len(OBJECT_COLORS)]
+            k += 1
     order = sorted(range(len(model.objects)), key=lambda i: model.objects[i].is_robot)
-    for oi in order:  # terrain and boxes first, the robot on top
+    for oi in order:  # terrain and objects first, the robot on top
         info = model.objects[oi]
         for c in range(info.cells.start, info.cells.stop):
             tl, tr, bl, br = model.cell_corners[c]
             quad = pos[[tl, tr, br, bl]]
             if quad[:, 0].max() < x0 - 0.2 or quad[:, 0].min() > x0 + cam.width + 0.2:
                 continue
-            mat = int(model.cell_material[c])
-            color = BOX_COLOR if info.name == "package" else COLORS[mat]
+            if quad[:, 1].max() < y_bottom - 0.2 or quad[:, 1].min() > y_bottom + cam.height + 0.2:
+                continue
+            color = tint.get(oi, COLORS[int(model.cell_material[c])])
             draw.polygon(px(quad), fill=color, outline=(20, 20, 20))
     return np.asarray(img)
 

@@ -7,12 +7,14 @@ from typing import ClassVar
 
 import gymnasium as gym
 import numpy as np
+from gymnasium.utils import seeding
 from gymnasium.vector import AutoresetMode, VectorEnv
 from gymnasium.vector.utils import batch_space
 from numpy.typing import ArrayLike
 
 import voxelsim as vs
-from voxelgym import _observe, _tasks
+from voxelgym import _tasks
+from voxelgym import taskspec as ts
 from voxelgym.envs import ACTION_HIGH, ACTION_LOW, OBS_BOUND, build_task_world
 from voxelgym.render import Camera, render_world
 
@@ -65,17 +67,24 @@ class VoxelVectorEnv(VectorEnv):
             raise ValueError(f"got {n} bodies but {len(conns)} connection lists")
         if max_episode_steps <= 0:
             raise ValueError(f"max_episode_steps must be > 0, got {max_episode_steps}")
-        self.specs = [_tasks.task(t) for t in names]
+        self.specs = [ts.task(t) for t in names]
+        self.bodies = [np.asarray(b) for b in bodies]
+        self.connections = conns
+        self._layouts = [
+            s.layout(np.random.default_rng(0)) if s.layout else None for s in self.specs
+        ]
         worlds = [
-            build_task_world(s, b, c) for s, b, c in zip(self.specs, bodies, conns, strict=True)
+            build_task_world(s, b, c, lay)
+            for s, b, c, lay in zip(self.specs, bodies, conns, self._layouts, strict=True)
         ]
         self.sim = vs.Simulator(worlds)
-        self.trackers = [_tasks.Tracker(self.sim, i, s) for i, s in enumerate(self.specs)]
+        self.programs = _tasks.Programs(self.sim, self.specs)
+        self.runtimes = [_tasks.EnvTask(s, self.programs, i) for i, s in enumerate(self.specs)]
         self.num_envs = n
         self.max_episode_steps = int(max_episode_steps)
         self.action_shift = bool(action_shift)
         self.render_mode = render_mode
-        self.obs_dims = np.array([t.obs_dim for t in self.trackers])
+        self.obs_dims = self.programs.obs_dims.copy()
         self.action_dims = self.sim.n_actuators.copy()
         d, m = int(self.obs_dims.max()), int(self.action_dims.max())
         if pad_to is not None:
@@ -95,52 +104,74 @@ class VoxelVectorEnv(VectorEnv):
         self.action_space = batch_space(self.single_action_space, n)
         first = np.asarray(bodies[0])
         self.homogeneous = all(
-            s.name == self.specs[0].name and np.array_equal(np.asarray(b), first)
+            s.id == self.specs[0].id and np.array_equal(np.asarray(b), first)
             for s, b in zip(self.specs, bodies, strict=True)
         ) and all(c is None for c in conns)
         self._elapsed = np.zeros(n, dtype=np.int64)
         self._needs_reset = np.zeros(n, dtype=bool)
         self._obs = np.zeros((n, d), dtype=np.float64)
-        self._com = np.zeros((n, 4))
-        self._has_box = np.array([t.box is not None for t in self.trackers])
-        self._robot = np.concatenate([t.ranges[0] for t in self.trackers])
-        self._box = np.concatenate([t.ranges[1] for t in self.trackers])
-        self._kind = np.array([t.kind for t in self.trackers])
+        self._measures: list[list[float]] = [[] for _ in range(n)]
+        self._com_names = sorted(
+            {m.name for s in self.specs for m in s.measures if isinstance(m, ts.Com)}
+        )
+        self._rngs = [seeding.np_random(None)[0] for _ in range(n)]
+        self._randomised = np.array([s.randomised for s in self.specs])
         self.camera = Camera()
 
     # -- helpers
-    def _observe(self, envs: np.ndarray) -> None:
-        """Observations and COMs of ``envs`` at the current snapshot, in one kernel call."""
-        _observe.observe_worlds(
-            self.sim, self._robot, self._box, self._kind, envs, self._obs, self._com, OBS_BOUND
-        )
+    def _begin_episodes(self, envs: np.ndarray) -> None:
+        """Reset ``envs`` in the simulator (moving objects first where the task draws a new
+        layout) and start their episode state."""
+        mask = np.zeros(self.num_envs, dtype=bool)
+        mask[envs] = True
+        for i in envs:
+            spec = self.specs[i]
+            if spec.layout is not None:
+                layout = spec.layout(self._rngs[i])
+                if layout != self._layouts[i]:
+                    self._layouts[i] = layout
+                    model = build_task_world(spec, self.bodies[i], self.connections[i], layout)
+                    self.sim.set_layout(int(i), model)
+        self.sim.reset(mask)
+        for i in envs:
+            self.runtimes[i].new_episode(self._rngs[i])
+        self._elapsed[mask] = 0
+        self.programs.run(envs, self._obs)
+        for i in envs:
+            self._measures[i] = self.runtimes[i].measures()
 
     def _infos(self, unstable: np.ndarray) -> dict:
         every = np.ones(self.num_envs, dtype=bool)
-        return {
-            "robot_com": self._com[:, :2].copy(),
-            "_robot_com": every,
-            "unstable": unstable.copy(),
-            "_unstable": every,
-            "package_com": np.where(self._has_box[:, None], self._com[:, 2:], np.nan),
-            "_package_com": self._has_box.copy(),
-        }
+        out = {"unstable": unstable.copy(), "_unstable": every}
+        for name in self._com_names:
+            values = np.full((self.num_envs, 2), np.nan)
+            has = np.zeros(self.num_envs, dtype=bool)
+            for i, rt in enumerate(self.runtimes):
+                com = rt.com(name)
+                if com is not None:
+                    values[i], has[i] = com, True
+            out[f"{name}_com"], out[f"_{name}_com"] = values, has
+        return out
 
     # -- gymnasium API
     def reset(self, *, seed: int | Sequence[int] | None = None, options: dict | None = None):
         """Reset every env, or only those in ``options["reset_mask"]`` (gymnasium's partial
-        reset, used by trainers that reset finished episodes in the same step); the tasks are
-        deterministic, ``seed`` only seeds ``np_random``."""
+        reset, used by trainers that reset finished episodes in the same step). Env ``i``'s
+        reset randomness (a task's layout or goals) comes from its own generator, seeded
+        with ``seed + i`` (or ``seed[i]``) as ``SyncVectorEnv`` seeds its envs."""
         super().reset(seed=seed if isinstance(seed, int | None) else seed[0])
+        if seed is not None:
+            seeds = [seed + i for i in range(self.num_envs)] if isinstance(seed, int) else seed
+            if len(seeds) != self.num_envs:
+                raise ValueError(f"seed must be an int or {self.num_envs} ints")
+            self._rngs = [seeding.np_random(int(s))[0] for s in seeds]
         mask = np.ones(self.num_envs, dtype=bool)
         if options and "reset_mask" in options:
             mask = np.asarray(options["reset_mask"])
             if mask.shape != (self.num_envs,) or mask.dtype != bool:
                 raise ValueError(f"reset_mask must be a bool array of shape ({self.num_envs},)")
-        self.sim.reset(mask)
-        self._elapsed[mask] = 0
         self._needs_reset[mask] = False
-        self._observe(np.flatnonzero(mask))
+        self._begin_episodes(np.flatnonzero(mask))
         return self._obs.astype(np.float32), self._infos(np.zeros(self.num_envs, dtype=bool))
 
     def step(self, actions: ArrayLike):
@@ -165,17 +196,15 @@ class VoxelVectorEnv(VectorEnv):
         terminated = np.zeros(n, dtype=bool)
         truncated = np.zeros(n, dtype=bool)
         if resetting.any():
-            self.sim.reset(resetting)
-            self._elapsed[resetting] = 0
+            self._begin_episodes(np.flatnonzero(resetting))
         idx = np.flatnonzero(stepping)
-        before = self._com.copy()  # COMs of the current snapshot, from the last observation
         unstable = self.sim.step(acts[:, : self.sim.max_actuators], active=stepping)
-        self._observe(np.arange(n))
+        self.programs.run(idx, self._obs)
         for i in idx:
-            t = self.trackers[i]
-            after = (self._com[i, 0], self._com[i, 2], self._com[i, 3])
-            coms = (before[i, 0], before[i, 2], before[i, 3])
-            rewards[i], terminated[i] = t.outcome(coms, after, bool(unstable[i]))
+            rt = self.runtimes[i]
+            after = rt.measures()
+            rewards[i], terminated[i] = rt.outcome(self._measures[i], after, bool(unstable[i]))
+            self._measures[i] = after
         self._elapsed[stepping] += 1
         truncated[stepping] = (self._elapsed[stepping] >= self.max_episode_steps) & ~terminated[
             stepping
@@ -187,4 +216,7 @@ class VoxelVectorEnv(VectorEnv):
         """One RGB frame per env when ``render_mode="rgb_array"``."""
         if self.render_mode != "rgb_array":
             return None
-        return tuple(render_world(self.sim, i, self.camera) for i in range(self.num_envs))
+        return tuple(
+            render_world(self.sim, i, self.camera, self.specs[i].tracked)
+            for i in range(self.num_envs)
+        )

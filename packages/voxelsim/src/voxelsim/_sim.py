@@ -103,6 +103,55 @@ class Simulator:
         m = self._all if mask is None else self._mask(mask, "mask")
         _kernels.reset_worlds(self._topo, self._state, m)
 
+    def set_layout(self, world: int, model: WorldModel | Sequence[WorldObject]) -> None:
+        """Move ``world``'s objects to where ``model`` has them, for its next :meth:`reset`.
+
+        ``model`` must be the same world with objects at other cells (same objects, shapes,
+        materials and connections): a task that redraws its layout at every reset (Catcher's
+        package and pegs) changes the initial positions, the grid placement of its objects
+        and the cached boxes of fixed cells, and nothing else has to be packed again. The
+        world keeps running from its current state until it is reset.
+        """
+        new = model if isinstance(model, WorldModel) else build_world(model)
+        old = self.models[world] if 0 <= world < self.n_worlds else None
+        if old is None:
+            raise IndexError(f"world {world} out of range 0..{self.n_worlds - 1}")
+        same = (
+            [(o.name, o.structure.shape) for o in old.objects]
+            == [(o.name, o.structure.shape) for o in new.objects]
+            and np.array_equal(old.spring_ab, new.spring_ab)
+            and np.array_equal(old.cell_material, new.cell_material)
+            and np.array_equal(old.fixed, new.fixed)
+            and np.array_equal(old.rest0, new.rest0)
+        )
+        if not same:
+            raise ValueError(
+                f"set_layout: the new world {world} differs from the old in more than the "
+                "positions of its objects (objects, shapes, materials or connections)"
+            )
+        topo, st = self._topo, self._state
+        p0, p1 = int(self._pt0[world]), int(self._pt0[world]) + new.n_points
+        c0 = sum(m.cell_material.shape[0] for m in self.models[:world])
+        n_cells = new.cell_material.shape[0]
+        corners = topo.cell_corners[c0 : c0 + n_cells]
+        st.init_pos[p0:p1] = new.pos0
+        st.stage[p0:p1, :2] = new.pos0  # points that never move keep stage x = x
+        pts = st.init_pos[corners]
+        st.boxes[c0 : c0 + n_cells] = np.stack(
+            [pts[..., 0].min(1), pts[..., 0].max(1), pts[..., 1].min(1), pts[..., 1].max(1)], 1
+        )
+        o0 = int(topo.w_obj[world])
+        for k, info in enumerate(new.objects):
+            o = o0 + k
+            topo.obj_gx[o], topo.obj_gy[o] = info.x, info.y
+            if topo.obj_static[o]:
+                surf = topo.surf_cells[topo.obj_surf[o] : topo.obj_surf[o + 1]]
+                xy = st.init_pos[topo.cell_corners[surf]].reshape(-1, 2)
+                topo.obj_box[o] = (xy[:, 0].min(), xy[:, 0].max(), xy[:, 1].min(), xy[:, 1].max())
+        models = list(self.models)
+        models[world] = new
+        self.models = tuple(models)
+
     def _mask(self, mask: ArrayLike, name: str) -> np.ndarray:
         arr = np.asarray(mask)
         if arr.shape != (self.n_worlds,) or arr.dtype != bool:

@@ -1,0 +1,89 @@
+"""Changing shape (EvoGym ``envs/change_shape.py``): the area and span tasks, on flat
+ground, observing only the robot's relative point positions."""
+
+from voxelgym.suite._common import PENALTY
+from voxelgym.taskspec import Com, HullArea, Relative, Span, Task, register_task
+
+SHAPE = 2  # measurements: Com(robot) x, y, then the shape measure
+
+
+def change(sign: float, scale: float):
+    """``scale`` x the change of the shape measure, ``sign`` +1 to grow it, -1 to shrink."""
+
+    def outcome(before, after, unstable, episode):
+        if sign > 0:
+            reward = (after[SHAPE] - before[SHAPE]) * scale
+        else:
+            reward = (before[SHAPE] - after[SHAPE]) * scale
+        if unstable:
+            reward -= PENALTY
+        return reward, False
+
+    return outcome
+
+
+def span_change(before, after, unstable, episode):
+    reward = after[SHAPE] - before[SHAPE]
+    if unstable:
+        reward -= PENALTY
+    return reward, False
+
+
+def _shape(id, summary, description, measure, outcome, steps, evogym_class):
+    return register_task(
+        Task(
+            id=id,
+            summary=summary,
+            description=description,
+            family="shape",
+            world="ShapeChange.json",
+            robot_at=(7, 1),
+            observation=(Relative(),),
+            measures=(Com(), measure),
+            outcome=outcome,
+            max_episode_steps=steps,
+            evogym_class=evogym_class,
+        )
+    )
+
+
+_shape(
+    "AreaMaximizer-v0",
+    "grow the area the body covers",
+    "The reward is 10 times the growth of the area of the convex hull of the robot's "
+    "points. There is no goal.",
+    HullArea(),
+    change(+1.0, 10),
+    600,
+    "evogym.envs.change_shape:MaximizeShape",
+)
+_shape(
+    "AreaMinimizer-v0",
+    "shrink the area the body covers",
+    "The reward is 10 times the shrinking of the area of the convex hull of the robot's "
+    "points. There is no goal.",
+    HullArea(),
+    change(-1.0, 10),
+    600,
+    "evogym.envs.change_shape:MinimizeShape",
+)
+_shape(
+    "WingspanMazimizer-v0",
+    "spread the body as wide as possible",
+    "The reward is the growth of the robot's width (the span of its points in x). There is "
+    "no goal. (EvoGym's id is misspelled; WingspanMaximizer-v0 is an alias.)",
+    Span(0),
+    span_change,
+    600,
+    "evogym.envs.change_shape:MaximizeXShape",
+)
+_shape(
+    "HeightMaximizer-v0",
+    "stretch the body as tall as possible",
+    "The reward is the growth of the robot's height (the span of its points in y). There "
+    "is no goal.",
+    Span(1),
+    span_change,
+    500,
+    "evogym.envs.change_shape:MaximizeYShape",
+)

@@ -1,0 +1,270 @@
+"""What a task is: one :class:`Task` entry in one table, from which everything else derives.
+
+A task names its world (an EvoGym world file shipped in ``voxelgym/worlds``, extra objects,
+where the robot goes), its observation (an ordered list of pieces), the measurements its
+reward reads, its outcome function (reward and termination of one step, in EvoGym's order
+of operations), its step limit and its reset randomness. The gymnasium registration, the
+single and vector envs, ``max_dims``, rendering, codesign's task list and LASeR's prompts
+all read :data:`TASKS`. This module imports numpy only.
+"""
+
+from __future__ import annotations
+
+import difflib
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+# ------------------------------------------------------------------ observation pieces
+
+
+@dataclass(frozen=True)
+class Velocity:
+    """The object's centre-of-mass velocity (x, y): EvoGym's ``get_vel_com_obs``."""
+
+    name: str = "robot"
+
+
+@dataclass(frozen=True)
+class Position:
+    """The object's centre of mass (x, y): EvoGym's ``get_pos_com_obs``."""
+
+    name: str = "robot"
+
+
+@dataclass(frozen=True)
+class Offset:
+    """Centre of mass of ``name`` minus that of ``origin`` (x, y), e.g. package - robot."""
+
+    name: str
+    origin: str = "robot"
+
+
+@dataclass(frozen=True)
+class Relative:
+    """Every point of the object minus its COM: all x, then all y (``get_relative_pos_obs``)."""
+
+    name: str = "robot"
+
+
+@dataclass(frozen=True)
+class Orientation:
+    """The object's rotation since reset in [0, 2 pi] (``get_ort_obs``, physics §6)."""
+
+    name: str = "robot"
+
+
+@dataclass(frozen=True)
+class FloorSight:
+    """Distance down to the terrain in each voxel column within ``reach`` columns of the
+    object's COM, at most ``sight_range`` voxels (``get_floor_obs``): ``2 reach + 1`` values."""
+
+    terrain: tuple[str, ...]
+    reach: int
+    sight_range: float = 5.0
+    name: str = "robot"
+
+
+@dataclass(frozen=True)
+class CeilingSight:
+    """As :class:`FloorSight`, looking up (``get_ceil_obs``)."""
+
+    terrain: tuple[str, ...]
+    reach: int
+    sight_range: float = 5.0
+    name: str = "robot"
+
+
+@dataclass(frozen=True)
+class EpisodeValue:
+    """One number the task's episode state provides (``Task.values``), e.g. a goal index."""
+
+    index: int
+
+
+@dataclass(frozen=True)
+class GoalOffset:
+    """Episode value ``index`` (an x position) minus the object's COM x."""
+
+    index: int
+    name: str = "robot"
+
+
+Piece = Velocity | Position | Offset | Relative | Orientation | FloorSight | CeilingSight
+Piece = Piece | EpisodeValue | GoalOffset
+
+# ------------------------------------------------------------------ measurements
+
+
+@dataclass(frozen=True)
+class Com:
+    """Measurement: the object's centre of mass, two values (x, y)."""
+
+    name: str = "robot"
+
+
+@dataclass(frozen=True)
+class Heading:
+    """Measurement: the object's orientation (physics §6), one value."""
+
+    name: str = "robot"
+
+
+@dataclass(frozen=True)
+class HullArea:
+    """Measurement: the area of the convex hull of the object's points, as EvoGym finds it."""
+
+    name: str = "robot"
+
+
+@dataclass(frozen=True)
+class Span:
+    """Measurement: the extent of the object's points along ``axis`` (0 = x, 1 = y)."""
+
+    axis: int
+    name: str = "robot"
+
+
+Measure = Com | Heading | HullArea | Span
+
+
+def measure_size(m: Measure) -> int:
+    return 2 if isinstance(m, Com) else 1
+
+
+# ------------------------------------------------------------------ the task
+
+
+@dataclass(frozen=True)
+class Placed:
+    """An object from a single-object world file, renamed and placed at cell ``(x, y)``."""
+
+    file: str
+    name: str
+    x: int
+    y: int
+
+
+Outcome = Callable[[Sequence[float], Sequence[float], bool, Any], tuple[float, bool]]
+
+
+@dataclass(frozen=True)
+class Task:
+    """One EvoGym task.
+
+    Attributes:
+        id: EvoGym's id (``Walker-v0``); registered as ``voxelgym/<id>``.
+        summary: One line: what the robot must do.
+        description: What the reward pays for, in words (docs and LASeR's prompts).
+        family: ``walk``, ``traverse``, ``climb``, ``jump``, ``balance``, ``flip``,
+            ``manipulate``, ``shape`` or ``multi-goal``.
+        world: World file in ``voxelgym/worlds`` holding the terrain and objects.
+        robot_at: Cell of the bottom-left corner of the robot's whole body array.
+        observation: The observation, piece by piece, in order.
+        measures: What :attr:`outcome` reads, each step before and after.
+        outcome: ``outcome(before, after, unstable, episode) -> (reward, terminated)``:
+            ``before`` and ``after`` are the measurement values (in :attr:`measures` order)
+            at the previous and the current step, ``episode`` the state
+            :attr:`new_episode` made.
+        max_episode_steps: Truncation limit (EvoGym's registration).
+        objects: Objects added from single-object files (Traverser's blocks).
+        layout: ``layout(rng) -> {name: (x, y)}``: where objects go at each reset (Catcher).
+        new_episode: ``new_episode(rng) -> state`` at every reset (BiWalk's goals).
+        values: ``values(state) -> list[float]`` read by :class:`EpisodeValue` pieces.
+        tracked: Objects the camera follows.
+        evogym_class: EvoGym's class of the task (``evogym.envs.walk:WalkingFlat``).
+    """
+
+    id: str
+    summary: str
+    description: str
+    family: str
+    world: str
+    robot_at: tuple[int, int]
+    observation: tuple[Piece, ...]
+    measures: tuple[Measure, ...]
+    outcome: Outcome
+    max_episode_steps: int
+    evogym_class: str
+    objects: tuple[Placed, ...] = ()
+    layout: Callable[[np.random.Generator], dict[str, tuple[int, int]]] | None = None
+    new_episode: Callable[[np.random.Generator], Any] | None = None
+    values: Callable[[Any], Sequence[float]] | None = None
+    n_values: int = 0
+    tracked: tuple[str, ...] = ("robot",)
+    extras: dict = field(default_factory=dict, compare=False)
+
+    @property
+    def randomised(self) -> bool:
+        """Whether a reset draws anything (layout or episode state) from ``np_random``."""
+        return self.layout is not None or self.new_episode is not None
+
+    def named_objects(self) -> tuple[str, ...]:
+        """Objects the observation and measurements refer to, in first-use order."""
+        names: list[str] = []
+
+        def add(n: str) -> None:
+            if n not in names:
+                names.append(n)
+
+        add("robot")
+        for piece in self.observation:
+            if isinstance(piece, Offset):
+                add(piece.name)
+                add(piece.origin)
+            elif isinstance(piece, FloorSight | CeilingSight):
+                add(piece.name)
+                for t in piece.terrain:
+                    add(t)
+            elif hasattr(piece, "name"):
+                add(piece.name)
+        for m in self.measures:
+            add(m.name)
+        for t in self.tracked:
+            add(t)
+        return tuple(names)
+
+    def head_size(self) -> int:
+        """Observation entries that do not depend on the robot's point count."""
+        size = 0
+        for piece in self.observation:
+            if isinstance(piece, Velocity | Position | Offset):
+                size += 2
+            elif isinstance(piece, FloorSight | CeilingSight):
+                size += 2 * piece.reach + 1
+            elif not isinstance(piece, Relative):
+                size += 1
+        return size
+
+    def observation_size(self, points: dict[str, int]) -> int:
+        """Observation length given each object's point count."""
+        rel = sum(2 * points[p.name] for p in self.observation if isinstance(p, Relative))
+        return self.head_size() + rel
+
+
+TASKS: dict[str, Task] = {}
+ALIASES = {"WingspanMaximizer-v0": "WingspanMazimizer-v0"}  # EvoGym's id is misspelled
+
+
+def register_task(task: Task) -> Task:
+    """Add ``task`` to :data:`TASKS` (its id must be new) and return it."""
+    if task.id in TASKS:
+        raise ValueError(f"task {task.id!r} is registered already")
+    TASKS[task.id] = task
+    return task
+
+
+def task(name: str) -> Task:
+    """The task called ``name`` (EvoGym's id, e.g. ``"Carrier-v0"``; ``voxelgym/`` allowed),
+    or a ValueError naming the closest known ids."""
+    bare = (
+        name.split("/", 1)[1] if isinstance(name, str) and name.startswith("voxelgym/") else name
+    )
+    bare = ALIASES.get(bare, bare)
+    if bare in TASKS:
+        return TASKS[bare]
+    close = difflib.get_close_matches(str(bare), list(TASKS), n=3, cutoff=0.5)
+    hint = f"did you mean {' or '.join(close)}? " if close else ""
+    raise ValueError(f"unknown task {name!r}; {hint}known tasks: {', '.join(TASKS)}")
