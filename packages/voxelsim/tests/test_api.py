@@ -88,3 +88,44 @@ def test_the_kernels_run_as_plain_python_with_the_same_numbers(tmp_path):
         subprocess.run([sys.executable, "-c", _PLAIN_PYTHON, str(path)], check=True, env=env)
         out[jit] = np.load(path)
     np.testing.assert_array_equal(out["0"], out["1"])
+
+
+def _catcher_like(dx: int, dy: int) -> list:
+    """A robot under a soft box resting on fixed pegs, all shifted by (dx, dy) cells."""
+    body = np.array([[3, 3, 3], [4, 2, 4], [3, 0, 3]])
+    return [
+        vs.WorldObject("robot", body, 5, 1),
+        vs.WorldObject("ground", np.full((1, 30), 5), 0, 0),
+        vs.WorldObject("box", np.full((2, 3), 2), 6 + dx, 12 + dy),
+        vs.WorldObject("peg", np.full((1, 5), 5), 4 + dx, 10 + dy),
+    ]
+
+
+@pytest.mark.parametrize("lanes", [False, True])
+def test_set_layout_equals_a_world_built_there(lanes):
+    """Moving objects for the next reset (Catcher's layout) gives bit for bit the world built
+    at the new cells, alone and in a lane group of identical worlds."""
+    n = 4 if lanes else 1
+    moved = vs.Simulator([_catcher_like(0, 0)] * n, lanes=lanes)
+    fresh = vs.Simulator([_catcher_like(0, 0)] * (n - 1) + [_catcher_like(-3, 2)], lanes=lanes)
+    rng = np.random.default_rng(0)
+    acts = rng.uniform(0.6, 1.6, (30, n, moved.max_actuators))
+    for a in acts[:10]:  # the moved world has a history before its layout changes
+        moved.step(a)
+    moved.set_layout(n - 1, _catcher_like(-3, 2))
+    moved.reset()
+    for a in acts:
+        u1, u2 = moved.step(a), fresh.step(a)
+        np.testing.assert_array_equal(u1, u2)
+        np.testing.assert_array_equal(moved.positions(n - 1), fresh.positions(n - 1))
+    np.testing.assert_array_equal(
+        moved.positions(n - 1, which="initial"), fresh.positions(n - 1, which="initial")
+    )
+
+
+def test_set_layout_refuses_another_world():
+    sim = vs.Simulator([_catcher_like(0, 0)])
+    other = _catcher_like(0, 0)
+    other[2] = vs.WorldObject("box", np.full((2, 2), 2), 6, 12)
+    with pytest.raises(ValueError, match="differs from the old in more than the positions"):
+        sim.set_layout(0, other)
