@@ -123,3 +123,31 @@ def test_bad_actions_and_task_names():
         env.step(np.full(11, np.inf))
     with pytest.raises(ValueError, match="unknown task 'Swimmer-v0'"):
         voxelgym.env_id("Swimmer-v0")
+
+
+def test_readme_table_lists_every_task():
+    from pathlib import Path
+
+    text = (Path(__file__).parents[1] / "README.md").read_text()
+    for spec in voxelgym.TASKS.values():
+        row = f"| {spec.family} | `{spec.id}` | {spec.max_episode_steps} | {spec.summary} |"
+        assert row in text, f"README's task table lacks {spec.id}"
+
+
+def test_there_are_evogym_s_32_tasks_and_the_alias():
+    assert len(voxelgym.TASKS) == 32
+    env = gym.make("voxelgym/WingspanMaximizer-v0", body=BODY)
+    assert env.unwrapped.task.id == "WingspanMazimizer-v0"
+
+
+def test_an_unknown_task_names_the_closest():
+    with pytest.raises(ValueError, match="unknown task 'Climbr-v0'; did you mean Climber-v0"):
+        voxelgym.task("Climbr-v0")
+    with pytest.raises(ValueError, match="known tasks: Balancer-v0"):
+        voxelgym.VoxelVectorEnv([BODY], "nothing-like-it")
+
+
+def test_a_body_overlapping_the_terrain_is_refused_naming_task_and_cell():
+    with pytest.raises(ValueError, match=r"Climber-v0: a 8x8 body at cell \(1, 1\) overlaps "
+                       r"'pipe' at cell \(6, 8\)"):  # fmt: skip
+        gym.make("voxelgym/Climber-v0", body=np.full((8, 8), 3))

@@ -143,3 +143,35 @@ def test_max_dims_bounds_every_body_including_diagonal_contacts():
         assert env.action_dims.max() <= act_max
         assert env.obs_dims.max() > full  # the full grid is not the largest body
         voxelgym.VoxelVectorEnv(bodies, task, pad_to=(obs_max, act_max))
+
+
+def test_mixed_tasks_with_random_resets_equal_single_envs():
+    """Catcher's layout and BiWalk's goals are drawn per env at every reset, from env i's
+    generator seeded with seed + i, exactly as single envs seeded that way draw them."""
+    tasks = ["Catcher-v0", "BidirectionalWalker-v0", "Jumper-v0", "Catcher-v0"]
+    bodies = [BODIES[0], BODIES[1], BODIES[0], BODIES[1]]
+    limit = 12
+    ours = voxelgym.VoxelVectorEnv(bodies, tasks, max_episode_steps=limit)
+    singles = [gym.make(voxelgym.env_id(t), body=b, max_episode_steps=limit)
+               for t, b in zip(tasks, bodies, strict=True)]  # fmt: skip
+    obs, _ = ours.reset(seed=10)
+    for i, env in enumerate(singles):
+        o, _ = env.reset(seed=10 + i)
+        np.testing.assert_array_equal(obs[i, : ours.obs_dims[i]], o)
+    layouts = {ours._layouts[0]["package"]}
+    done = [False] * len(tasks)
+    rng = np.random.default_rng(2)
+    for _ in range(40):
+        a = rng.uniform(0.6, 1.6, ours.action_space.shape)
+        obs, rew, term, trunc, _ = ours.step(a)
+        layouts.add(ours._layouts[0]["package"])
+        for i, env in enumerate(singles):
+            if done[i]:
+                o, _ = env.reset()
+                r, te, tr = 0.0, False, False
+            else:
+                o, r, te, tr, _ = env.step(a[i, : ours.action_dims[i]])
+            done[i] = te or tr
+            np.testing.assert_array_equal(obs[i, : ours.obs_dims[i]], o)
+            assert (rew[i], term[i], trunc[i]) == (r, te, tr)
+    assert len(layouts) > 1  # the package really moved between episodes

@@ -27,8 +27,10 @@ WORLDS = Path(str(resources.files("voxelgym") / "worlds"))
 
 @functools.cache
 def world_file(name: str) -> tuple[vs.WorldObject, ...]:
-    """The objects of a shipped world file (read once per process)."""
-    return tuple(vs.worldfile.read_world(WORLDS / name))
+    """The objects of a world file, read once per process: a bare file name is one shipped
+    in ``voxelgym/worlds``, anything with a directory part a file of your own."""
+    path = Path(name)
+    return tuple(vs.worldfile.read_world(path if path.parent != Path(".") else WORLDS / name))
 
 
 def task_world(
@@ -72,8 +74,8 @@ def _check_free(spec: ts.Task, robot: vs.WorldObject, objects: Sequence[vs.World
             k = int(np.flatnonzero(inside)[0])
             raise ValueError(
                 f"{spec.id}: a {h}x{w} body at cell ({x0}, {y0}) overlaps {obj.name!r} at cell "
-                f"({int(xs[k])}, {int(ys[k])}); the task's world leaves room for bodies up to "
-                "the size that fits there"
+                f"({int(xs[k])}, {int(ys[k])}): the body does not fit there (EvoGym refuses it "
+                "too); use a smaller body"
             )
 
 
