@@ -30,7 +30,7 @@ def test_random_bodies_and_actions_run_whole_episodes(task, seed):
     assert env.observation_space.contains(obs)
     steps = 0
     while True:
-        obs, reward, terminated, truncated, info = env.step(env.action_space.sample())
+        obs, reward, terminated, truncated, _ = env.step(env.action_space.sample())
         steps += 1
         assert np.isfinite(obs).all()
         assert np.isfinite(reward)
