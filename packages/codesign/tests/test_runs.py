@@ -141,3 +141,18 @@ def test_reevaluate_measures_true_potential_and_resumes(tmp_path):
     assert bad.returncode == 1
     assert "re-evaluated with 6 iterations" in bad.stderr
     assert "true_potential" in before["bodies"]
+
+
+@pytest.mark.parametrize("task", ["Climber-v0", "Jumper-v0", "Catcher-v0"])
+def test_a_quick_run_on_a_climbing_a_jumping_and_a_catching_task(tmp_path, task):
+    """Any registered task runs end to end (Catcher with its layout redrawn at every reset),
+    and render frames the robot (the camera follows it up the chimney)."""
+    folder = tmp_path / task
+    done = codesign("run", "--task", task, *TINY, "--workers", "1", "--quiet",
+                    "--out", str(folder))  # fmt: skip
+    assert "done: 5 bodies" in done.stdout
+    shown = codesign("show", str(folder)).stdout
+    assert task in shown
+    gif = tmp_path / "best.gif"
+    codesign("render", str(folder), "--best", "--out", str(gif))
+    assert gif.stat().st_size > 1000

@@ -58,7 +58,7 @@ def perturbation(t: int, n: int) -> np.ndarray:
     return PERTURB * np.where((t + np.arange(n)) % 2 == 0, 1.0, -1.0)
 
 
-def episode(task: str, body, program: int, seed: int, perturbed: bool) -> dict:
+def episode(task: str, body, program: int, seed: int, perturbed: bool, queue=None) -> dict:
     import evogym.envs  # noqa: F401  (registers the tasks)
     import gymnasium as gym
 
@@ -72,6 +72,8 @@ def episode(task: str, body, program: int, seed: int, perturbed: bool) -> dict:
         rec["layout"] = [int(u.offsetx), int(u.offsety)]
     if task == "BidirectionalWalker-v0":
         rec["goals"] = [int(g.x_goal) for g in u.goals]
+    if queue is not None:  # what survives if the simulator crashes in the first step
+        queue.put(("start", {"obs": {0: rec["obs"][0]}}))
     n = env.action_space.shape[0]
     for t in range(STEPS):
         a = actions(program, t, n) + (perturbation(t, n) if perturbed else 0.0)
@@ -91,7 +93,7 @@ def task_cases(task: str, queue) -> None:
         for program in (0, 1):
             seed = 100 * b + program
             case = {"task": task, "body": body, "program": program, "seed": seed}
-            case.update(episode(task, body, program, seed, perturbed=False))
+            case.update(episode(task, body, program, seed, perturbed=False, queue=queue))
             case["perturbed_rewards"] = episode(task, body, program, seed, True)["rewards"]
             out.append(case)
             queue.put(("case", case))
@@ -99,21 +101,34 @@ def task_cases(task: str, queue) -> None:
 
 
 def run_task(task: str) -> tuple[list[dict], str | None]:
+    """The task's cases from a subprocess; if it dies, what it reported before (the start
+    of the episode it was in) and its exit code."""
     ctx = mp.get_context("spawn")
     queue = ctx.Queue()
     proc = ctx.Process(target=task_cases, args=(task, queue))
     proc.start()
-    cases = []
+    cases, started = [], None
     while True:
         try:
-            kind, payload = queue.get(timeout=600)
+            kind, payload = queue.get(timeout=5)
         except Exception:
+            if proc.is_alive():
+                continue
             break
         if kind == "done":
             break
-        cases.append(payload)
+        if kind == "start":
+            started = payload
+        else:
+            cases.append(payload)
+            started = None
     proc.join(timeout=60)
     crashed = None if proc.exitcode == 0 else f"exit code {proc.exitcode}"
+    if crashed and started is not None:
+        b, program = divmod(len(cases), 2)
+        cases.append({"task": task, "body": BODIES[b], "program": program,
+                      "seed": 100 * b + program, "obs": started["obs"], "rewards": [],
+                      "perturbed_rewards": [], "end": None, "partial": True})  # fmt: skip
     return cases, crashed
 
 

@@ -273,7 +273,7 @@ register_task(
     Task(
         id="Catcher-v0",
         summary="catch a falling box",
-        description="A rigid box slides off two pegs high above and falls; the reward is "
+        description="A soft box slides off two pegs high above and falls; the reward is "
         "the robot's approach to the box in x, minus 10 times the box's fall while it is "
         "below y = 0.5 (so it pays for catching it). The box and pegs move to a random "
         "offset at every reset. There is no goal.",
