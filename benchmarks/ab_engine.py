@@ -1,10 +1,12 @@
-"""Alternating A/B timing of voxelsim: this checkout against another commit, in one run.
+"""Alternating A/B timing of voxelsim (or another package): this checkout against another
+commit, in one run.
 
 This VM's speed drifts by up to 2x between days and by several per cent within minutes, so
 an engine change is judged only by rounds that alternate the two versions (A B, then B A, ...)
 and by the median of each side. The other commit is checked out once as a git worktree (its
 numba cache compiles there on first use) and each side runs in its own interpreter with its
-``packages/voxelsim/src`` first on ``PYTHONPATH``; everything else comes from this checkout.
+``packages/voxelsim/src`` first on ``PYTHONPATH`` (``--package voxelgym`` swaps voxelgym's
+instead, for a change of the envs); everything else comes from this checkout.
 
 Modes:
 - ``sim`` (default): env steps per second, one numba thread, for each task and world count in
@@ -18,7 +20,7 @@ The rule it serves (docs/design.md): an exact shortcut stays only if it pays at 
 the one-world or the 100-world figure of some task, as the median of alternating runs.
 
 Run: python benchmarks/ab_engine.py --base HEAD~1 [--this REV] [--rounds 9] [--mode sim|ppo]
-         [--tasks Carrier-v0 ...] [--worlds 1 100] [--chunk 3000]
+         [--tasks Carrier-v0 ...] [--worlds 1 100] [--chunk 3000] [--package voxelgym]
 """
 
 from __future__ import annotations
@@ -86,8 +88,11 @@ def worktree(rev: str) -> Path:
     return path
 
 
+SWAPPED = ["voxelsim"]  # the package whose source each side takes from its own tree
+
+
 def side_env(tree: Path) -> dict[str, str]:
-    env = dict(os.environ, PYTHONPATH=str(tree / "packages" / "voxelsim" / "src"))
+    env = dict(os.environ, PYTHONPATH=str(tree / "packages" / SWAPPED[0] / "src"))
     env.update(NUMBA_NUM_THREADS="1", OMP_NUM_THREADS="1")
     return env
 
@@ -137,7 +142,14 @@ def main() -> None:
         "--chunk", type=int, default=3000, help="world-steps per timing (at least 300 steps)"
     )
     parser.add_argument("--iterations", type=int, default=3, help="PPO iterations (ppo)")
+    parser.add_argument(
+        "--package",
+        default="voxelsim",
+        choices=("voxelsim", "voxelgym"),
+        help="whose source the two sides differ in (the rest is this checkout's)",
+    )
     args = parser.parse_args()
+    SWAPPED[0] = args.package
 
     trees = {"base": worktree(args.base), "this": worktree(args.this) if args.this else ROOT}
     print("starting both sides (a cold numba cache compiles first, about a minute)", flush=True)
