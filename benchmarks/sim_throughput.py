@@ -1,4 +1,4 @@
-"""Env steps per second per core of voxelsim on the four task worlds (issue 3).
+"""Env steps per second per core of voxelsim on EvoGym's task worlds (issues 3 and 29).
 
 The benchmark body is the one EvoGym 2.0.0 was timed with (shared/evogym-ref/README.md) and
 actions are uniform in [0.6, 1.6] from numpy.random.default_rng(12345). Worlds that become
@@ -12,8 +12,10 @@ shared/evogym-ref/setup.sh makes), EvoGym itself is timed in the same run, task 
 before voxelsim, and the ratios are taken against those figures instead of the stored ones.
 EvoGym is only run as a subprocess, through its public API; it is never imported here.
 
-Run: python benchmarks/sim_throughput.py [--steps 1000] [--tasks Carrier-v0 ...]
+Run: python benchmarks/sim_throughput.py [--steps 1000] [--tasks Carrier-v0 ... | --tasks all]
          [--evogym /tmp/evogym-ref-venv/bin/python]
+(the default tasks are the four with stored EvoGym figures; ``all`` is every registered task,
+which needs ``--evogym``). A task EvoGym crashes on is shown without its figure.
 """
 
 from __future__ import annotations
@@ -27,6 +29,7 @@ import time
 import numba
 import numpy as np
 
+import voxelgym
 import voxelsim as vs
 
 BENCH_BODY = np.array(
@@ -75,8 +78,9 @@ print(json.dumps({"env": steps / best_env, "sim": steps / best_sim}))
 """
 
 
-def evogym_throughput(python: str, task: str, steps: int, repeats: int) -> dict[str, float]:
-    """EvoGym's env.step() and EvoSim.step() per second, one thread, timed in ``python``."""
+def evogym_throughput(python: str, task: str, steps: int, repeats: int) -> dict | None:
+    """EvoGym's env.step() and EvoSim.step() per second, one thread, timed in ``python``;
+    None when EvoGym crashes on the task (a signal, as its simulator does on Traverser-v0)."""
     one = dict.fromkeys(("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"), "1")
     body = json.dumps(BENCH_BODY.tolist())
     cmd = [python, "-c", EVOGYM_PROBE, task, str(steps), str(repeats), body]
@@ -84,8 +88,15 @@ def evogym_throughput(python: str, task: str, steps: int, repeats: int) -> dict[
         out = subprocess.run(
             cmd, capture_output=True, text=True, check=True, env={**os.environ, **one}
         )
-    except (OSError, subprocess.CalledProcessError) as err:
-        detail = getattr(err, "stderr", "") or str(err)
+    except subprocess.CalledProcessError as err:
+        if err.returncode < 0:
+            return None
+        detail = err.stderr or str(err)
+        raise SystemExit(
+            f"--evogym {python}: could not time EvoGym on {task}:\n{detail}"
+        ) from None
+    except OSError as err:
+        detail = str(err)
         msg = f"--evogym {python}: could not time EvoGym on {task}:\n{detail}"
         raise SystemExit(msg) from None
     return json.loads(out.stdout.strip().splitlines()[-1])
@@ -100,7 +111,8 @@ def throughput(
     2x; the best is the figure least disturbed by them.
     """
     numba.set_num_threads(threads)
-    sim = vs.Simulator([vs.worlds.TASK_WORLDS[task](BENCH_BODY)] * n_worlds, lanes=lanes)
+    sim = vs.Simulator([voxelgym.task_world(task, BENCH_BODY)] * n_worlds, lanes=lanes)
+    limit = voxelgym.task(task).max_episode_steps
     rng = np.random.default_rng(12345)
     acts = rng.uniform(0.6, 1.6, (steps + 20, n_worlds, sim.max_actuators))
     for a in acts[:20]:  # warm-up
@@ -111,8 +123,8 @@ def throughput(
         t0 = time.perf_counter()
         for a in acts[20:]:
             unstable = sim.step(a)
-            if sim.steps.max() >= 500 or unstable.any():
-                sim.reset(unstable | (sim.steps >= 500))
+            if sim.steps.max() >= limit or unstable.any():
+                sim.reset(unstable | (sim.steps >= limit))
         best = min(best, time.perf_counter() - t0)
     return n_worlds * steps / best
 
@@ -126,6 +138,10 @@ def main() -> None:
         "--evogym", metavar="PYTHON", help="time EvoGym in this interpreter in the same run"
     )
     args = parser.parse_args()
+    if args.tasks == ["all"]:
+        if args.evogym is None:
+            raise SystemExit("--tasks all needs --evogym PYTHON (no stored EvoGym figures)")
+        args.tasks = list(voxelgym.TASKS)
     t0 = time.perf_counter()
     vs.Simulator([vs.worlds.walker(BENCH_BODY)]).step(np.ones((1, 11)))
     print(
@@ -142,17 +158,20 @@ def main() -> None:
     print(f"\nenv steps/s per core{'':<3}{which:>8}{head}   best x EvoGym")
     for task in args.tasks:
         row, ratios = [], []
-        ref = EVOGYM[task]
+        ref = EVOGYM.get(task)
         if args.evogym is not None:
             measured = evogym_throughput(args.evogym, task, args.steps, args.repeats)
-            ref = round(measured["env"])
-            raw[task] = measured["sim"]
+            ref = round(measured["env"]) if measured else None
+            if measured:
+                raw[task] = measured["sim"]
         for b, t, lanes in cols:
             steps = max(args.steps // max(1, b // 5), 40)
             per_core = throughput(task, b, steps, t, args.repeats, lanes) / t
             row.append(f"{per_core:>19,.0f}")
-            ratios.append(per_core / ref)
-        print(f"{task:<23}{ref:>8}{''.join(row)}   {max(ratios):>6.1f}x")
+            ratios.append(per_core / ref if ref else float("nan"))
+        shown = f"{ref:>8}" if ref else f"{'crash':>8}"
+        best = f"{max(ratios):>6.1f}x" if ref else "  (EvoGym crashed)"
+        print(f"{task:<23}{shown}{''.join(row)}   {best}")
     if args.evogym is None:
         print("EvoGym: stored single-thread env.step()/s (shared/evogym-ref/data/bench.json)")
     else:

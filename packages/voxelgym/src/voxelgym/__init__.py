@@ -42,6 +42,14 @@ def add_task(spec: Task) -> type[VoxelEnv]:
     return cls
 
 
+def task_world(task_name: str, body, connections=None, layout=None) -> list:
+    """The ``voxelsim.WorldObject`` list of a task's world with ``body`` placed as the task
+    places it (``layout`` moves named objects), e.g. for ``voxelsim.Simulator``."""
+    from voxelgym._tasks import task_world as build
+
+    return build(task(task_name), body, connections, layout)
+
+
 def env_id(task_name: str) -> str:
     """Registered id of a task name: ``"Carrier-v0"`` -> ``"voxelgym/Carrier-v0"``."""
     return f"{NAMESPACE}/{task(task_name).id}"
@@ -91,5 +99,6 @@ __all__ = [
     "render_world",
     "save_animation",
     "task",
+    "task_world",
     "taskspec",
 ]
