@@ -48,19 +48,36 @@ def render_world(
 ) -> np.ndarray:
     """RGB frame ``(H, W, 3)`` uint8 of ``world``'s current snapshot, centred on ``tracked``."""
     cam = camera or Camera()
-    model = sim.models[world]
-    pos = sim.positions(world)
-    names = model.names
+    names = sim.models[world].names
     follow = [n for n in tracked if n in names]
-    centre = np.mean([sim.com(world, n) for n in follow], axis=0) if follow else pos.mean(axis=0)
+    if follow:
+        centre = np.mean([sim.com(world, n) for n in follow], axis=0)
+    else:
+        centre = sim.positions(world).mean(axis=0)
     x0 = float(centre[0]) - cam.width / 2
     y_bottom = max(cam.y0, float(centre[1]) - cam.height / 2)
-    W, H = round(cam.width * cam.ppu), round(cam.height * cam.ppu)
-    img = Image.new("RGB", (W, H), SKY)
+    return render_view(sim, world, (x0, y_bottom, cam.width, cam.height), cam.ppu)
+
+
+def render_view(
+    sim: vs.Simulator,
+    world: int,
+    view: tuple[float, float, float, float],
+    ppu: float,
+    background: tuple[int, int, int] = SKY,
+    edges: bool = True,
+) -> np.ndarray:
+    """RGB frame of the rectangle ``view = (x_left, y_bottom, width, height)`` (sim units) of
+    ``world``'s current snapshot at ``ppu`` pixels per unit."""
+    model = sim.models[world]
+    pos = sim.positions(world)
+    x0, y_bottom, width, height = view
+    W, H = round(width * ppu), round(height * ppu)
+    img = Image.new("RGB", (W, H), background)
     draw = ImageDraw.Draw(img)
 
     def px(p):
-        return [((x - x0) * cam.ppu, H - (y - y_bottom) * cam.ppu) for x, y in p]
+        return [((x - x0) * ppu, H - (y - y_bottom) * ppu) for x, y in p]
 
     fixed = [bool((info.structure[info.structure > 0] == 5).all()) for info in model.objects]
     tint, k = {}, 0
@@ -69,17 +86,18 @@ def render_world(
             tint[i] = OBJECT_COLORS[k % len(OBJECT_COLORS)]
             k += 1
     order = sorted(range(len(model.objects)), key=lambda i: model.objects[i].is_robot)
+    outline = (20, 20, 20) if edges else None
     for oi in order:  # terrain and objects first, the robot on top
         info = model.objects[oi]
         for c in range(info.cells.start, info.cells.stop):
             tl, tr, bl, br = model.cell_corners[c]
             quad = pos[[tl, tr, br, bl]]
-            if quad[:, 0].max() < x0 - 0.2 or quad[:, 0].min() > x0 + cam.width + 0.2:
+            if quad[:, 0].max() < x0 - 0.2 or quad[:, 0].min() > x0 + width + 0.2:
                 continue
-            if quad[:, 1].max() < y_bottom - 0.2 or quad[:, 1].min() > y_bottom + cam.height + 0.2:
+            if quad[:, 1].max() < y_bottom - 0.2 or quad[:, 1].min() > y_bottom + height + 0.2:
                 continue
             color = tint.get(oi, COLORS[int(model.cell_material[c])])
-            draw.polygon(px(quad), fill=color, outline=(20, 20, 20))
+            draw.polygon(px(quad), fill=color, outline=outline)
     return np.asarray(img)
 
 

@@ -1,0 +1,236 @@
+"""voxelgym.evogym against EvoGym 2.0.0's own answers (tests/data/evogym_api.json, recorded by
+tests/oracle/make_api_cases.py), a custom env the EvoGym way, and bad input (issue 30)."""
+
+from __future__ import annotations
+
+import json
+import random
+from pathlib import Path
+
+import gymnasium as gym
+import numpy as np
+import pytest
+from gymnasium.utils.env_checker import check_env
+
+from voxelgym import evogym
+from voxelgym.evogym import EvoSim, EvoViewer, EvoWorld, WorldObject
+from voxelgym.evogym.envs import BenchmarkBase
+
+DATA = json.loads((Path(__file__).parent / "data" / "evogym_api.json").read_text())
+WORLDS = Path(BenchmarkBase.DATA_PATH)
+
+
+def actions(t: int, n: int) -> np.ndarray:
+    k = (t + 3 * np.arange(n)) % 20
+    return 0.6 + np.abs(k - 10) / 10
+
+
+def pairs(conn) -> list:
+    return sorted(sorted(int(v) for v in p) for p in np.asarray(conn).T.tolist())
+
+
+@pytest.mark.parametrize("case", DATA["utils"]["sample"], ids=lambda c: f"seed{c['seed']}")
+def test_sample_robot_draws_evogym_s_bodies_from_the_same_seed(case):
+    random.seed(case["seed"])
+    if case["pd"] is None:
+        body, conn = evogym.sample_robot((5, 5))
+    else:
+        body, conn = evogym.sample_robot(tuple(case["shape"]), np.array(case["pd"]))
+    np.testing.assert_array_equal(body, case["body"])
+    np.testing.assert_array_equal(conn, case["connections"])
+    assert body.dtype == np.float64  # EvoGym's sampler returns floats
+
+
+def test_utils_agree_on_every_grid():
+    for case in DATA["utils"]["grids"]:
+        grid = np.array(case["grid"])
+        assert evogym.is_connected(grid) == case["connected"], grid
+        assert evogym.has_actuator(grid) == case["actuator"], grid
+        assert evogym.hashable(grid) == case["hash"]
+        full = evogym.get_full_connectivity(grid)
+        np.testing.assert_array_equal(full, np.array(case["full"]).reshape(full.shape))
+        assert full.shape[0] == 2
+
+
+@pytest.mark.parametrize("case", DATA["worlds"], ids=lambda c: c["file"])
+def test_worlds_from_json_have_evogym_s_layout(case):
+    world = EvoWorld.from_json(str(WORLDS / case["file"]))
+    assert [world.grid_size.x, world.grid_size.y] == case["size"]
+    assert int(world.grid.sum()) == case["grid_sum"]
+    assert set(world.objects) == set(case["objects"])
+    for name, want in case["objects"].items():
+        obj = world.objects[name]
+        assert list(obj.get_pos()) == want["pos"]
+        assert [obj.grid_size.x, obj.grid_size.y] == want["size"]
+        np.testing.assert_array_equal(obj.get_structure(), want["structure"])
+        assert pairs(obj.get_connections()) == want["pairs"]
+
+
+def _world(label: str, robots: dict) -> EvoWorld:
+    if label == "carrier":
+        world = EvoWorld.from_json(str(WORLDS / "Carrier-v0.json"))
+        world.add_from_array("robot", np.array(robots["robot"]), 1, 1)
+        return world
+    world = EvoWorld.from_json(str(WORLDS / "Walker-v0.json"))
+    if label == "walker":
+        body = np.array(robots["robot"])
+        world.add_from_array("robot", body, 1, 1, connections=evogym.get_full_connectivity(body))
+    else:
+        world.add_from_array("left", np.array(robots["left"]), 2, 1)
+        world.add_from_array("right", np.array(robots["right"]), 12, 1)
+    return world
+
+
+@pytest.mark.parametrize("case", DATA["sims"], ids=lambda c: c["label"])
+def test_evosim_gives_evogym_s_numbers(case):
+    sim = EvoSim(_world(case["label"], case["robots"]))
+    for r in case["robots"]:
+        np.testing.assert_array_equal(sim.get_actuator_indices(r), case["indices"][r])
+        assert sim.get_dim_action_space(r) == case["dims"][r]
+    unstable = []
+    steps = len(case["unstable"])
+    for t in range(steps + 1):
+        want = case["at"].get(str(t))
+        if want is not None:
+            assert sim.get_time() == want["time"]
+            np.testing.assert_allclose(sim.pos_at_time(sim.get_time()), want["pos"],
+                                       rtol=0, atol=1e-9)  # fmt: skip
+            np.testing.assert_allclose(sim.vel_at_time(sim.get_time()), want["vel"],
+                                       rtol=0, atol=1e-6)  # fmt: skip
+            for r, theta in want["orientation"].items():
+                ours = sim.object_orientation_at_time(sim.get_time(), r)
+                if t == 0:  # acos of rounding noise near 1 (physics §6): both merely small
+                    assert ours < 2e-3
+                    assert theta < 2e-3
+                else:
+                    assert ours == pytest.approx(theta, abs=1e-9)
+        if t == steps:
+            break
+        for r in case["robots"]:
+            sim.set_action(r, actions(t, sim.get_dim_action_space(r)))
+        unstable.append(sim.step())
+    assert unstable == case["unstable"]
+    np.testing.assert_allclose(sim.pos_at_time(0), case["at"]["0"]["pos"], rtol=0, atol=1e-12)
+    sim.reset()
+    assert sim.get_time() == case["time_after_reset"] == 0
+
+
+def test_a_typical_evogym_script_runs_with_the_import_changed(tmp_path):
+    """EvoGym's README example: world from JSON, robot added, EvoSim stepped with random
+    actions, the viewer rendering to an array, with ``evogym`` -> ``voxelgym.evogym``."""
+    world = EvoWorld.from_json(str(WORLDS / "Walker-v0.json"))
+    random.seed(0)
+    robot_structure, robot_connections = evogym.sample_robot((5, 5))
+    world.add_from_array("robot", robot_structure, 1, 1, connections=robot_connections)
+    sim = EvoSim(world)
+    sim.reset()
+    viewer = EvoViewer(sim)
+    viewer.track_objects("robot")
+    frames = []
+    for _ in range(20):
+        n = sim.get_dim_action_space("robot")
+        sim.set_action("robot", np.random.uniform(0.6, 1.6, n))  # noqa: NPY002 (EvoGym's example)
+        sim.step()
+        frames.append(viewer.render("img"))
+    assert frames[-1].shape == (600, 1200, 3)
+    assert frames[-1].dtype == np.uint8
+    assert (frames[-1] != frames[-1][0, 0]).any()  # something drawn on the background
+    world.save_json(tmp_path / "saved.json")
+    assert set(EvoWorld.from_json(str(tmp_path / "saved.json")).objects) == {"robot", "ground"}
+
+
+class Stand(BenchmarkBase):
+    """EvoGym's custom-env tutorial pattern: a world file, a robot, reward for rising."""
+
+    def __init__(self, body, connections=None, render_mode=None, render_options=None):
+        self.world = EvoWorld.from_json(str(Path(self.DATA_PATH) / "Walker-v0.json"))
+        self.world.add_from_array("robot", body, 1, 1, connections=connections)
+        BenchmarkBase.__init__(self, self.world, render_mode, render_options)
+        n = self.get_actuator_indices("robot").size
+        points = self.object_pos_at_time(self.get_time(), "robot").size
+        self.action_space = gym.spaces.Box(0.6, 1.6, (n,), np.float64)
+        self.observation_space = gym.spaces.Box(-100.0, 100.0, (2 + points + 5,), np.float64)
+
+    def _obs(self):
+        return np.concatenate((self.get_vel_com_obs("robot"), self.get_relative_pos_obs("robot"),
+                               self.get_floor_obs("robot", ["ground"], 2)))  # fmt: skip
+
+    def step(self, action):
+        before = np.mean(self.object_pos_at_time(self.get_time(), "robot"), 1)
+        done = super().step({"robot": action})
+        after = np.mean(self.object_pos_at_time(self.get_time(), "robot"), 1)
+        return self._obs(), float(after[1] - before[1]), bool(done), False, {}
+
+    def reset(self, seed=None, options=None):
+        super().reset(seed=seed, options=options)
+        return self._obs(), {}
+
+
+@pytest.mark.filterwarnings("ignore:.*symmetric and normalized space:UserWarning")
+def test_a_custom_env_written_the_evogym_way_runs_renders_and_passes_check_env():
+    gym.register(id="StandTest-v0", entry_point=Stand, max_episode_steps=50)
+    body = np.array([[3, 3, 3], [4, 0, 4], [4, 0, 4]])
+    env = gym.make("StandTest-v0", body=body, render_mode="img")
+    check_env(env.unwrapped, skip_render_check=True)
+    env.reset(seed=0)
+    obs, _reward, *_ = env.step(np.full(env.action_space.shape, 1.2))
+    assert np.isfinite(obs).all()
+    assert env.render().shape == (600, 1200, 3)
+
+
+def test_importing_envs_registers_every_task_under_its_plain_id():
+    import voxelgym
+    import voxelgym.evogym.envs
+
+    assert set(evogym.BASELINE_ENV_NAMES) == set(voxelgym.TASKS)
+    body = np.array([[3, 3, 3], [4, 2, 4], [4, 0, 4]])
+    for name in evogym.BASELINE_ENV_NAMES:
+        env = gym.make(name, body=body)
+        assert env.unwrapped.task.id == name
+        assert env.spec.max_episode_steps == voxelgym.TASKS[name].max_episode_steps
+
+
+def test_bad_input_is_one_clear_line(tmp_path):
+    with pytest.raises(ValueError, match="does not exist"):
+        EvoWorld.from_json(str(tmp_path / "missing.json"))
+    bad = tmp_path / "bad.json"
+    bad.write_text('{"grid_width": 3, "grid_height": 1, "objects": {"a": {"indices": [0]}}}')
+    with pytest.raises(ValueError, match=r"bad\.json: objects\.a: field 'types'"):
+        EvoWorld.from_json(str(bad))
+    world = EvoWorld.from_json(str(WORLDS / "Walker-v0.json"))
+    world.add_from_array("robot", np.array([[3, 3], [4, 4]]), 1, 1)
+    with pytest.raises(ValueError, match="overlaps with an existing object"):
+        world.add_from_array("other", np.array([[3]]), 1, 1)
+    sim = EvoSim(world)
+    with pytest.raises(ValueError, match="nope is not a valid object name"):
+        sim.object_pos_at_time(0, "nope")
+    with pytest.raises(ValueError, match="expected action with 4 values but got action with 3"):
+        sim.set_action("robot", np.ones(3))
+    with pytest.raises(ValueError, match="ground is not a valid robot name"):
+        sim.set_action("ground", np.ones(4))
+    with pytest.raises(ValueError, match=r"time 5 is outside valid range \[0, 0\]"):
+        sim.pos_at_time(5)
+    with pytest.raises(ValueError, match="mode movie is not a valid mode"):
+        EvoViewer(sim).render("movie")
+
+
+def test_screen_rendering_without_a_display_says_how_to_render_to_an_array(monkeypatch):
+    monkeypatch.delenv("DISPLAY", raising=False)
+    monkeypatch.delenv("WAYLAND_DISPLAY", raising=False)
+    world = EvoWorld.from_json(str(WORLDS / "Walker-v0.json"))
+    world.add_from_array("robot", np.array([[3, 3], [4, 4]]), 1, 1)
+    with pytest.raises(RuntimeError, match=r"no display .* render\('img'\) returns the frame"):
+        EvoViewer(EvoSim(world)).render("screen")
+
+
+def test_world_objects_move_and_print(capsys):
+    world = EvoWorld()
+    world.add_from_array("box", np.array([[1, 1], [1, 1]]), 2, 0)
+    world.move_object("box", 4, 1)
+    assert world.objects["box"].get_pos() == (4, 1)
+    assert world.grid_size.x == 6
+    obj = world.remove_object("box")
+    assert isinstance(obj, WorldObject)
+    world.add_object(obj)
+    world.pretty_print()
+    assert "R R" in capsys.readouterr().out
