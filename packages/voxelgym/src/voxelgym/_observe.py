@@ -115,35 +115,66 @@ def _span(pos, lo, hi, k):
 
 
 @numba.njit(cache=True, nogil=True, error_model="numpy")
+def _voxel_sum(pos, lo, n, k):
+    """Sum of ``pos[lo:lo + n, k] / VOXEL`` in numpy's pairwise order (``np.sum`` of a
+    contiguous row): EvoGym takes its sight's centre of mass with ``np.mean`` in voxel units,
+    and terrain points on a column's edge fall on either side by that rounding."""
+    if n < 8:
+        s = 0.0
+        for i in range(n):
+            s += pos[lo + i, k] / VOXEL
+        return s
+    if n <= 128:
+        r = np.empty(8)
+        for j in range(8):
+            r[j] = pos[lo + j, k] / VOXEL
+        i = 8
+        while i < n - (n % 8):
+            for j in range(8):
+                r[j] += pos[lo + i + j, k] / VOXEL
+            i += 8
+        s = ((r[0] + r[1]) + (r[2] + r[3])) + ((r[4] + r[5]) + (r[6] + r[7]))
+        while i < n:
+            s += pos[lo + i, k] / VOXEL
+            i += 1
+        return s
+    half = n // 2
+    half -= half % 8
+    return _voxel_sum(pos, lo, half, k) + _voxel_sum(pos, lo + half, n - half, k)
+
+
+@numba.njit(cache=True, nogil=True, error_model="numpy")
 def _sight(pos, lo, hi, ranges_i, first, count, reach, sight_range, below, out, k, bound):
     """EvoGym's floor (``below``) or ceiling sight of the object ``lo:hi``: for each voxel
     column within ``reach`` of its COM, the distance to the highest terrain point below (the
     lowest above) its COM, at most ``sight_range`` voxels; terrain is the objects in slots
-    ``first .. first + count`` (physics §7)."""
-    cx, cy = _mean(pos, lo, hi, 0), _mean(pos, lo, hi, 1)
+    ``first .. first + count`` (physics §6). Computed in voxel units with EvoGym's own
+    operations, then scaled to sim units as its BenchmarkBase does."""
+    n = hi - lo
+    cx, cy = _voxel_sum(pos, lo, n, 0) / n, _voxel_sum(pos, lo, n, 1) / n
     width = 2 * reach + 1
-    limit = sight_range * VOXEL
     found = np.zeros(width, dtype=np.bool_)
     level = np.empty(width)
-    left = cx - (reach + 0.5) * VOXEL
-    right = cx + (reach + 0.5) * VOXEL
+    left = cx - (reach + 0.5)
+    right = cx + (reach + 0.5)
     for s in range(first, first + count):
         for p in range(ranges_i[s, 0], ranges_i[s, 1]):
-            tx, ty = pos[p, 0], pos[p, 1]
+            tx, ty = pos[p, 0] / VOXEL, pos[p, 1] / VOXEL
             if not (tx > left and tx < right) or (below and not ty < cy):
                 continue
             if not below and not ty > cy:
                 continue
             for t in range(width):
                 col = t - reach
-                if tx > cx + (col - 0.5) * VOXEL and tx < cx + (col + 0.5) * VOXEL:
+                if tx > cx + (col - 0.5) and tx < cx + (col + 0.5):
                     if not found[t] or (ty > level[t] if below else ty < level[t]):
                         level[t] = ty
                     found[t] = True
     for t in range(width):
-        # nothing in sight: EvoGym's start value, sight_range voxels below (above)
-        d = (cy - level[t] if below else level[t] - cy) if found[t] else limit
-        d = min(max(d, 0.0), limit)
+        if not found[t]:  # EvoGym's start value: sight_range below (above) the COM
+            level[t] = (0.0 - sight_range) + cy if below else (0.0 + sight_range) + cy
+        d = cy - level[t] if below else level[t] - cy
+        d = min(max(d, 0.0), sight_range) * VOXEL
         out[k + t] = min(max(d, -bound), bound)
     return width
 
