@@ -26,15 +26,14 @@ import sys
 
 import numpy as np
 
-TASKS = [
-    "Walker-v0", "BridgeWalker-v0", "CaveCrawler-v0", "Jumper-v0", "Flipper-v0",
-    "Balancer-v0", "Balancer-v1", "UpStepper-v0", "DownStepper-v0", "ObstacleTraverser-v0",
-    "ObstacleTraverser-v1", "Hurdler-v0", "GapJumper-v0", "PlatformJumper-v0",
-    "Traverser-v0", "Lifter-v0", "Carrier-v0", "Carrier-v1", "Pusher-v0", "Pusher-v1",
-    "BeamToppler-v0", "BeamSlider-v0", "Thrower-v0", "Catcher-v0", "AreaMaximizer-v0",
-    "AreaMinimizer-v0", "WingspanMazimizer-v0", "HeightMaximizer-v0", "Climber-v0",
-    "Climber-v1", "Climber-v2", "BidirectionalWalker-v0",
-]  # fmt: skip
+
+def evogym_tasks() -> list[str]:
+    """EvoGym's own list of its tasks (the test checks it equals voxelgym's registry)."""
+    from evogym.utils import BASELINE_ENV_NAMES
+
+    return list(BASELINE_ENV_NAMES)
+
+
 BODIES = [
     [[3, 3, 0, 0, 1], [0, 3, 0, 1, 2], [4, 1, 0, 3, 2], [0, 4, 4, 3, 4], [0, 3, 4, 2, 1]],
     [[4, 4, 4, 4, 4], [4, 2, 2, 2, 4], [3, 3, 1, 3, 3], [4, 0, 0, 0, 4], [3, 0, 0, 0, 3]],
@@ -134,7 +133,7 @@ def run_task(task: str) -> tuple[list[dict], str | None]:
 
 def main() -> None:
     out_path = sys.argv[1]
-    only = sys.argv[2:] or TASKS
+    only = sys.argv[2:] or evogym_tasks()
     result = {"cases": [], "crashed": {}, "obs_at": list(OBS_AT), "steps": STEPS,
               "perturbation": PERTURB}  # fmt: skip
     for task in only:
