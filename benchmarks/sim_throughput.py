@@ -137,6 +137,11 @@ def main() -> None:
     parser.add_argument(
         "--evogym", metavar="PYTHON", help="time EvoGym in this interpreter in the same run"
     )
+    parser.add_argument(
+        "--brief",
+        action="store_true",
+        help="only one world and 100 worlds, one thread (the table of every task)",
+    )
     args = parser.parse_args()
     if args.tasks == ["all"]:
         if args.evogym is None:
@@ -152,6 +157,8 @@ def main() -> None:
     # groups of four; the "alone" column steps the same 100 worlds one by one
     cols = [(1, 1, True), (25, 1, True), (100, 1, True), (100, 1, False), (25, 2, True)]
     cols += [(100, 2, True)]
+    if args.brief:
+        cols = [(1, 1, True), (100, 1, True)]
     raw: dict[str, float] = {}
     head = "".join(f"{f'B={b} t={t}' + ('' if ln else ' alone'):>19}" for b, t, ln in cols)
     which = "EvoGym" if args.evogym is None else "EvoGym*"
