@@ -219,8 +219,16 @@ def test_screen_rendering_without_a_display_says_how_to_render_to_an_array(monke
     monkeypatch.delenv("WAYLAND_DISPLAY", raising=False)
     world = EvoWorld.from_json(str(WORLDS / "Walker-v0.json"))
     world.add_from_array("robot", np.array([[3, 3], [4, 4]]), 1, 1)
-    with pytest.raises(RuntimeError, match=r"no display .* render\('img'\) returns the frame"):
+    with pytest.raises(RuntimeError, match=r"no display to open a window on; render to an RGB "
+                       r"array instead \(.*render\('img'\)"):  # fmt: skip
         EvoViewer(EvoSim(world)).render("screen")
+    env = gym.make("voxelgym/Walker-v0", body=np.full((3, 3), 3), render_mode="human")
+    env.reset(seed=0)
+    with pytest.raises(RuntimeError, match="no display to open a window on"):
+        env.step(np.ones(9))
+    img = gym.make("voxelgym/Walker-v0", body=np.full((3, 3), 3), render_mode="img")
+    img.reset(seed=0)
+    assert img.render().shape == (320, 640, 3)  # EvoGym's mode name: an RGB array
 
 
 def test_world_objects_move_and_print(capsys):

@@ -12,7 +12,7 @@ from numpy.typing import ArrayLike
 import voxelsim as vs
 from voxelgym import _tasks
 from voxelgym import taskspec as ts
-from voxelgym.render import Camera, render_world
+from voxelgym.render import Camera, Window, render_world
 
 ACTION_LOW, ACTION_HIGH = vs.constants.ACTION_MIN, vs.constants.ACTION_MAX  # physics §3.1
 OBS_BOUND = _tasks.OBS_BOUND
@@ -42,7 +42,10 @@ def build_task_world(
 class VoxelEnv(gym.Env):
     """Base class of the task envs; see the subclasses for the documentation of each task."""
 
-    metadata: ClassVar[dict[str, Any]] = {"render_modes": ["rgb_array"], "render_fps": 50}
+    metadata: ClassVar[dict[str, Any]] = {
+        "render_modes": ["rgb_array", "human", "img", "screen"],  # the last two: EvoGym's names
+        "render_fps": 50,
+    }
     task_name: ClassVar[str] = ""
 
     def __init__(
@@ -53,8 +56,13 @@ class VoxelEnv(gym.Env):
         action_shift: bool = False,
     ) -> None:
         self.task = ts.task(self.task_name)
-        if render_mode not in (None, "rgb_array"):
-            raise ValueError(f"render_mode must be None or 'rgb_array', got {render_mode!r}")
+        render_mode = {"img": "rgb_array", "screen": "human"}.get(render_mode, render_mode)
+        if render_mode not in (None, "rgb_array", "human"):
+            raise ValueError(
+                f"render_mode must be None, 'rgb_array' (EvoGym's 'img') or 'human' (EvoGym's "
+                f"'screen'), got {render_mode!r}"
+            )
+        self._window = Window() if render_mode == "human" else None
         self.body = np.array(body)
         self.connections = connections
         self._layout = self.task.layout(np.random.default_rng(0)) if self.task.layout else None
@@ -113,13 +121,24 @@ class VoxelEnv(gym.Env):
         obs = self._observe()
         self._measures = after = self.runtime.measures()
         reward, terminated = self.runtime.outcome(before, after, unstable)
+        if self.render_mode == "human":
+            self.render()
         return obs, reward, terminated, False, self.runtime.info(unstable)
 
     def render(self) -> np.ndarray | None:
-        """An RGB frame ``(H, W, 3)`` uint8 following the robot, when ``render_mode`` is set."""
-        if self.render_mode != "rgb_array":
+        """An RGB frame ``(H, W, 3)`` uint8 following the robot (``rgb_array``), or the frame
+        shown in a window (``human``; one clear error without a display)."""
+        if self.render_mode is None:
             return None
-        return render_world(self.sim, 0, self.camera, self.task.tracked)
+        frame = render_world(self.sim, 0, self.camera, self.task.tracked)
+        if self.render_mode == "human":
+            self._window.show(frame)
+            return None
+        return frame
+
+    def close(self) -> None:
+        if self._window is not None:
+            self._window.close()
 
 
 def _piece_rows(task: ts.Task) -> list[tuple[str, str, str]]:

@@ -101,6 +101,48 @@ def render_view(
     return np.asarray(img)
 
 
+class Window:
+    """A matplotlib window that shows frames as they come (``render_mode="human"``); without
+    a display it raises one line saying how to render to an array instead."""
+
+    def __init__(self) -> None:
+        self._figure = self._image = None
+
+    def show(self, frame: np.ndarray) -> None:
+        if self._figure is None:
+            import os
+
+            if not (os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY")):
+                raise RuntimeError(
+                    "no display to open a window on; render to an RGB array instead "
+                    "(render_mode='rgb_array', or render('img') in voxelgym.evogym); "
+                    "voxelgym.save_animation writes frames to a GIF"
+                )
+            try:
+                import matplotlib.pyplot as plt
+
+                plt.ion()
+                self._figure, axes = plt.subplots()
+            except Exception as exc:  # no GUI backend: one line, how to do without
+                raise RuntimeError(
+                    f"cannot open a window ({type(exc).__name__}: {exc}); render to an RGB "
+                    "array instead (render_mode='rgb_array')"
+                ) from None
+            axes.axis("off")
+            self._image = axes.imshow(frame)
+        else:
+            self._image.set_data(frame)
+        self._figure.canvas.draw_idle()
+        self._figure.canvas.flush_events()
+
+    def close(self) -> None:
+        if self._figure is not None:
+            import matplotlib.pyplot as plt
+
+            plt.close(self._figure)
+            self._figure = self._image = None
+
+
 def save_animation(frames: Sequence[np.ndarray], path: str | Path, fps: int = 50) -> Path:
     """Write frames to ``path``: ``.gif`` with Pillow, ``.mp4`` through ffmpeg if installed."""
     path = Path(path)

@@ -10,14 +10,13 @@ GUI backend exist, and otherwise raises one line saying how to render to an arra
 
 from __future__ import annotations
 
-import os
 import time
 
 import numpy as np
 
 from voxelgym.evogym.sim import EvoSim
 from voxelgym.evogym.utils import Timer
-from voxelgym.render import render_view
+from voxelgym.render import Window, render_view
 
 BACKGROUND = (255, 250, 235)  # EvoGym's cream-coloured background
 MODES = ("screen", "human", "img", "rgb_array")
@@ -88,13 +87,12 @@ class EvoViewer:
                 self._padding = tuple(value)
 
     def show_debug_window(self) -> None:
-        self._open_window()
+        """Open the window now (it opens at the first ``render('screen')`` otherwise)."""
+        self._show(self._draw(False, False, False))
 
     def hide_debug_window(self) -> None:
         if self._window is not None:
-            import matplotlib.pyplot as plt
-
-            plt.close(self._window[0])
+            self._window.close()
             self._window = None
 
     def close(self) -> None:
@@ -153,34 +151,7 @@ class EvoViewer:
             frame = np.asarray(Image.fromarray(frame).resize(self.resolution))
         return frame
 
-    def _open_window(self):
-        if self._window is not None:
-            return self._window
-        if not (os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY")):
-            raise RuntimeError(
-                "no display to open a window on; render('img') returns the frame as an RGB "
-                "array instead (voxelgym.save_animation writes frames to a GIF)"
-            )
-        try:
-            import matplotlib.pyplot as plt
-
-            plt.ion()
-            fig, ax = plt.subplots()
-        except Exception as exc:  # no GUI backend: one line, how to do without
-            raise RuntimeError(
-                f"cannot open a window ({type(exc).__name__}: {exc}); render('img') returns "
-                "the frame as an RGB array instead"
-            ) from None
-        ax.axis("off")
-        self._window = (fig, ax, None)
-        return self._window
-
     def _show(self, frame: np.ndarray) -> None:
-        fig, ax, image = self._open_window()
-        if image is None:
-            image = ax.imshow(frame)
-            self._window = (fig, ax, image)
-        else:
-            image.set_data(frame)
-        fig.canvas.draw_idle()
-        fig.canvas.flush_events()
+        if self._window is None:
+            self._window = Window()
+        self._window.show(frame)
