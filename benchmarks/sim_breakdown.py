@@ -23,6 +23,7 @@ PROBE = r"""
 import json, sys, time
 import numba
 import numpy as np
+import voxelgym
 import voxelsim as vs
 from voxelsim._jit import PROFILE, cycle_counter
 from voxelsim._pack import PHASES
@@ -38,7 +39,7 @@ c0, t0 = counter(), time.perf_counter()
 time.sleep(0.3)
 hz = (counter() - c0) / (time.perf_counter() - t0)
 
-sim = vs.Simulator([vs.worlds.TASK_WORLDS[task](BODY)] * B)
+sim = vs.Simulator([voxelgym.task_world(task, BODY)] * B)
 rng = np.random.default_rng(12345)
 acts = rng.uniform(0.6, 1.6, (steps + 20, B, sim.max_actuators))
 for a in acts[:20]:
