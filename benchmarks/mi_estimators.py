@@ -23,17 +23,10 @@ import numpy as np
 
 import adacontrol as ac
 import learncurve as lc
-from codesign import study
+from codesign.report import expand_studies
 from codesign.store import RunStore
 
 RULES = ("paper", "robust")
-
-
-def run_folders(paths: list[str]) -> list[Path]:
-    out: list[Path] = []
-    for p in map(Path, paths):
-        out += study.run_folders(p) if study.is_study(p) else [p]
-    return out
 
 
 def steps_of(folder: Path) -> list[dict]:
@@ -267,7 +260,7 @@ def main(argv: list[str] | None = None) -> None:
     settings = [(s, lr) for s in args.steps for lr in args.lr]
     seeds = range(args.seeds)
     rows = []
-    for folder in run_folders(args.folders):
+    for folder in expand_studies(args.folders):
         for step in steps_of(folder):
             rows.append(analyse(step, settings, seeds))
             print(

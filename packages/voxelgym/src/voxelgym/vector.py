@@ -111,9 +111,12 @@ class VoxelVectorEnv(VectorEnv):
         self._needs_reset = np.zeros(n, dtype=bool)
         self._obs = np.zeros((n, d), dtype=np.float64)
         self._measures: list[list[float]] = [[] for _ in range(n)]
-        self._com_names = sorted(
-            {m.name for s in self.specs for m in s.measures if isinstance(m, ts.Com)}
-        )
+        names = sorted({m.name for s in self.specs for m in s.measures if isinstance(m, ts.Com)})
+        # per measured object: which envs measure its COM, and at which column of the
+        # measurements (fixed by each task), so that info is two array reads per step
+        self._com_columns = {
+            name: np.array([rt.com_at.get(name, -1) for rt in self.runtimes]) for name in names
+        }
         self._rngs = [seeding.np_random(None)[0] for _ in range(n)]
         self._randomised = np.array([s.randomised for s in self.specs])
         self.camera = Camera()
@@ -143,13 +146,13 @@ class VoxelVectorEnv(VectorEnv):
     def _infos(self, unstable: np.ndarray) -> dict:
         every = np.ones(self.num_envs, dtype=bool)
         out = {"unstable": unstable.copy(), "_unstable": every}
-        for name in self._com_names:
+        rows = np.arange(self.num_envs)
+        meas = self.programs.meas
+        for name, col in self._com_columns.items():
+            has = col >= 0
             values = np.full((self.num_envs, 2), np.nan)
-            has = np.zeros(self.num_envs, dtype=bool)
-            for i, rt in enumerate(self.runtimes):
-                com = rt.com(name)
-                if com is not None:
-                    values[i], has[i] = com, True
+            values[has, 0] = meas[rows[has], col[has]]
+            values[has, 1] = meas[rows[has], col[has] + 1]
             out[f"{name}_com"], out[f"_{name}_com"] = values, has
         return out
 
