@@ -1,4 +1,5 @@
-"""Fits per second of learncurve, single and batched (issue 2: 25 curves of ~40 points << 10 ms).
+"""Fits per second of learncurve, single and batched, under both estimators (the exact fit: 25
+curves of ~40 points << 10 ms; the paper's gradient descent: 25 curves well under a second).
 
 Run: python benchmarks/learncurve_bench.py [--repeats 200]
 """
@@ -56,6 +57,12 @@ def main() -> None:
     best, med = best_of(lambda: lc.fit_curves(ragged_c, ragged_y), args.repeats)
     label = "fit_curves, 25 ragged (10..34)"
     print(f"{label:<34}{best * 1e3:>10.3f}{med * 1e3:>11.3f}{25 / med:>12,.0f}")
+    seeds = list(range(25))
+    for n_points in (11, 40):  # 11: a curve point every 50 up to L = 500, as AdaControl fits
+        c, y = synthetic(25, n_points)
+        best, med = best_of(lambda c=c, y=y: lc.fit_curves_descent(c, y, seeds=seeds), 5)
+        label = f"fit_curves_descent, 25 x {n_points}"
+        print(f"{label:<34}{best * 1e3:>10.3f}{med * 1e3:>11.3f}{25 / med:>12,.0f}")
 
 
 if __name__ == "__main__":

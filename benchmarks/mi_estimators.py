@@ -3,11 +3,11 @@ every AdaControl run replayed under every estimator x rule.
 
 For each step (the members' curves up to the step's budget, its stored survivors), r is
 recomputed with the exact fit and with the paper's gradient descent (``adacontrol.MIFit("gd")``)
-for several step counts and step sizes, each over many initialisation seeds, under both MI
-rules. Prints one row per step (exact r; per descent setting the median, range and the share
-of seeds that would train on, r > r_thr), a summary of how often the decision flips against
-the exact fit's, and checks that each run's own estimator reproduces its stored r. Writes the
-rows to ``--csv`` and a figure to ``--figure`` if given.
+for several step counts and step sizes, each over many initialisation seeds, under every MI
+rule (``adacontrol.mi.MI_RULES``). Prints one row per step (exact r; per descent setting the
+median, range and the share of seeds that would train on, r > r_thr), a summary of how often
+the decision flips against the exact fit's, and checks that each run's own estimator
+reproduces its stored r. Writes the rows to ``--csv`` and a figure to ``--figure`` if given.
 
     python benchmarks/mi_estimators.py /work/studies/paper-scale --figure mi.png --csv mi.csv
 """
@@ -26,7 +26,7 @@ import learncurve as lc
 from codesign.report import expand_studies
 from codesign.store import RunStore
 
-RULES = ("paper", "robust")
+RULES = ac.mi.MI_RULES  # every rule adacontrol knows, the toolkit's own included
 
 
 def steps_of(folder: Path) -> list[dict]:

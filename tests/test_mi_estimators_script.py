@@ -1,5 +1,6 @@
 """benchmarks/mi_estimators.py on a small study: every pseudo step replayed under every
-estimator x rule, each run's stored r reproduced by its own estimator (issue 32)."""
+estimator x rule, each run's stored r reproduced by its own estimator (issue 32); and
+benchmarks/ratio_anatomy.py on the same study: which statuses hold the mean alphas."""
 
 from __future__ import annotations
 
@@ -8,6 +9,7 @@ import importlib.util
 from pathlib import Path
 
 import numpy as np
+import pytest
 
 import adacontrol as ac
 import morph_evolve as me
@@ -76,7 +78,7 @@ def make_run(folder: Path, cfg: RunConfig) -> None:
     store.close()
 
 
-def test_the_replay_covers_every_step_and_reproduces_stored_ratios(tmp_path, capsys):
+def small_study(tmp_path: Path):
     plan = plans.StudyPlan(
         base={"budget": 20, "population": 8, "L": 200, "U": 400, "I": 100},
         grids=({"schedule": ("adacontrol",), "mi_fit": ("exact", "gd"), "mi_gd_steps": (300,)},),
@@ -86,12 +88,42 @@ def test_the_replay_covers_every_step_and_reproduces_stored_ratios(tmp_path, cap
     cells = plan.cells()
     for cell in cells:
         make_run(folder / study.RUNS / cell.name, cell.config)
+    return folder, cells
 
-    spec = importlib.util.spec_from_file_location(
-        "mi_estimators", ROOT / "benchmarks" / "mi_estimators.py"
-    )
+
+def load_script(name: str):
+    spec = importlib.util.spec_from_file_location(name, ROOT / "benchmarks" / f"{name}.py")
     script = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(script)
+    return script
+
+
+def test_the_anatomy_counts_every_member_and_reproduces_the_stored_ratio(tmp_path):
+    folder, cells = small_study(tmp_path)
+    script = load_script("ratio_anatomy")
+    out_csv, figure = tmp_path / "anatomy.csv", tmp_path / "anatomy.png"
+    script.main([str(folder), "--csv", str(out_csv), "--figure", str(figure)])
+    with open(out_csv) as f:
+        rows = list(csv.DictReader(f))
+    assert {r["run"] for r in rows} == {c.name for c in cells}
+    assert len(rows) == 2 * len(cells)  # two generations each
+    for r in rows:
+        members = sum(int(r[f"{s}_members"]) for s in script.STATUSES)
+        survivors = sum(int(r[f"{s}_survivors"]) for s in script.STATUSES)
+        assert members == int(r["members"])
+        assert survivors == int(r["survivors"]) > 0
+        shares = [float(r[f"{s}_alpha_share"]) for s in script.STATUSES]
+        assert sum(v for v in shares if v == v) == pytest.approx(1.0)
+    with RunStore.open(folder / study.RUNS / cells[0].name) as store:
+        last = {s["generation"]: s["ratio"] for s in store.pseudo_steps()}
+    mine = [r for r in rows if r["run"] == cells[0].name]
+    assert [float(r["r_stored"]) for r in mine] == [last[0], last[1]]
+    assert figure.stat().st_size > 10_000
+
+
+def test_the_replay_covers_every_step_and_reproduces_stored_ratios(tmp_path, capsys):
+    folder, cells = small_study(tmp_path)
+    script = load_script("mi_estimators")
     out_csv, figure = tmp_path / "mi.csv", tmp_path / "mi.png"
     script.main(
         [
@@ -121,7 +153,7 @@ def test_the_replay_covers_every_step_and_reproduces_stored_ratios(tmp_path, cap
     assert {r["run"] for r in rows} == {c.name for c in cells}
     for r in rows:
         assert r["stored_r_reproduced"] == "True"
-        for rule in ("paper", "robust"):
+        for rule in ac.mi.MI_RULES:
             share = float(r[f"gd_300_0.05_{rule}_share_on"])
             assert 0.0 <= share <= 1.0
             lo, mid, hi = (float(r[f"gd_300_0.05_{rule}_{k}"]) for k in ("min", "median", "max"))

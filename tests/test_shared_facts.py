@@ -40,7 +40,7 @@ def test_every_registered_task_is_a_codesign_task_with_laser_words():
     import morph_laser as ml
     import voxelgym
     from codesign.config import RunConfig
-    from codesign.run import laser_task_text
+    from codesign.searches import laser_task_text
 
     for task_id in voxelgym.TASKS:
         RunConfig.from_mapping({"task": task_id}).validate()

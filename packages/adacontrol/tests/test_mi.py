@@ -1,4 +1,4 @@
-"""The MI rule shared by AdaControl's ratio and reports: paper and robust."""
+"""The MI rule shared by AdaControl's ratio and reports: paper, robust and learners."""
 
 import math
 
@@ -72,6 +72,29 @@ def test_members_without_an_alpha_are_left_out_under_both_rules():
         assert ac.mi.mi_ratio([alphas[0]], alphas, rule) != ac.mi.mi_ratio(
             [alphas[0]], alphas, rule
         )
+
+
+def falling(A=2.0, alpha=3.0):
+    return EVERY, -A * np.tanh(alpha * EVERY / 3000.0)
+
+
+@pytest.mark.parametrize("estimator", [ac.MIFit("exact"), ac.MIFit("gd", seed=3)])
+def test_the_learners_rule_counts_only_curves_that_rose(estimator):
+    """A saturated curve (a non-learner's, flat from the first point) and a falling one are
+    left out of both means; rising curves keep the paper rule's alphas."""
+    curves = [curve(10.0, 2.0), curve(4.0, 1e-4), curve(3.0, 1e4), falling()]
+    keys = [(k, 500) for k in range(len(curves))]
+    paper = ac.mi.fit_mi(curves, 3000.0, "paper", estimator, keys)
+    learners = ac.mi.fit_mi(curves, 3000.0, "learners", estimator, keys)
+    assert [f.status.value for f in paper] == ["ok", "linear", "saturated", "declining"]
+    assert [f.alpha for f in learners[:2]] == [f.alpha for f in paper[:2]]
+    assert all(math.isnan(f.alpha) for f in learners[2:])
+    alphas = [f.alpha for f in learners]
+    assert ac.mi.mean_mi(alphas, "learners") == pytest.approx(np.mean(alphas[:2]))
+    # the saturated member among the survivors no longer decides the ratio
+    assert ac.mi.mi_ratio([alphas[0], alphas[2]], alphas, "learners") == pytest.approx(
+        alphas[0] / np.mean(alphas[:2])
+    )
 
 
 def test_an_unknown_rule_is_one_clear_error():

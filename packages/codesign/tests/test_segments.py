@@ -55,9 +55,9 @@ def test_energy_counts_actuation_only():
 
 def test_worker_processes_run_single_threaded_pools():
     """Two workers on two cores must not start a numba or torch pool each (oversubscription)."""
-    from codesign.workers import ProcessExecutor
+    from codesign.pool import executor as run_executor
 
-    executor = ProcessExecutor(2)
+    executor = run_executor(2)  # a run's own workers: the same engine as a study's pool
     try:
         assert executor.thread_counts() == [{"numba": 1, "torch": 1}] * 2
     finally:

@@ -136,6 +136,38 @@ def test_checkpoint_round_trip_and_errors(tmp_path):
         a.load_state_dict({"format": "other"})
 
 
+def _same_member(a: dict, b: dict) -> None:
+    assert a.keys() == b.keys()
+    for name in a:
+        tensors = isinstance(a[name], dict) and all(
+            isinstance(v, torch.Tensor) for v in a[name].values()
+        )
+        if tensors:
+            assert all(torch.equal(a[name][n], b[name][n]) for n in a[name]), name
+        else:
+            assert repr(a[name]) == repr(b[name]), name
+
+
+def test_a_checkpoint_of_the_first_format_still_loads():
+    """tests/data/population-ppo-lite-1.pt: the population below after 3 iterations, saved
+    by ppo-lite 0.1.0 in its first format (one padded tensor per parameter)."""
+    from pathlib import Path
+
+    dims = ((3, 1), (2, 2))
+    loaded = trainer(dims, seed=11)
+    loaded.load(Path(__file__).parent / "data" / "population-ppo-lite-1.pt")
+    again = trainer(dims, seed=7)  # the population that wrote the file
+    again.train(3)
+    again.restart()  # as loading does: fresh episodes (the restart rule)
+    for k in range(2):
+        _same_member(loaded.member_state(k), again.member_state(k))
+    loaded.train(2)
+    again.train(2)
+    assert loaded.curves == again.curves
+    with pytest.raises(ValueError, match="written by a newer ppo-lite"):
+        loaded.load_state_dict({"format": "ppo-lite/9"})
+
+
 def test_env_size_mismatch_is_reported():
     env, ev = pl.PointMassVectorEnv([(3, 1)] * 3), pl.PointMassVectorEnv([(3, 1)])
     with pytest.raises(ValueError, match="need 4"):

@@ -9,8 +9,17 @@ linear or saturated gets a bound value; arithmetic means (Algorithm 1 as publish
 the edge of what its points say; geometric means (mean of ``log alpha``), so no single member
 moves a mean by more than that range allows.
 
-Under both, a curve that determines no alpha (flat, or fewer than two positive iterations)
-is left out.
+``learners`` (this toolkit's own rule, not the paper's): the paper's range and arithmetic
+means, over the bodies whose curve rose within its points (status ``ok`` or ``linear``)
+only. A flat, falling (``declining``) or ``saturated`` curve (on its plateau at every point)
+is left out of both means: at the paper's settings such a curve usually belongs to a body
+that learned nothing, which the paper's rule counts as an instant learner (alpha at the
+upper bound), so those bodies set the population's mean (docs/reproduction.md, "At the
+paper's scale"). The price: a body that reached its plateau before its first curve point is
+left out too, since its curve cannot be told from a non-learner's.
+
+Under all three, a curve that determines no alpha (flat, or fewer than two positive
+iterations) is left out.
 
 The estimator is a choice of its own (:class:`MIFit`): ``exact`` (learncurve's global
 least-squares fit) or ``gd``, the paper's gradient descent from a random start
@@ -30,7 +39,9 @@ import numpy as np
 
 import learncurve as lc
 
-MI_RULES = ("paper", "robust")
+MI_RULES = ("paper", "robust", "learners")
+# the statuses of curves that rose within their points: the only ones ``learners`` counts
+RISING = (lc.FitStatus.OK, lc.FitStatus.LINEAR)
 MI_FITS = ("exact", "gd")
 
 
@@ -83,7 +94,7 @@ def check_rule(rule: str) -> str:
 def alpha_bounds(iterations: Sequence[float], c_star: float, rule: str) -> tuple[float, float]:
     """The alpha search range of a curve observed at ``iterations`` under ``rule``."""
     positive = [c for c in iterations if c > 0]
-    if check_rule(rule) == "paper" or not positive:
+    if check_rule(rule) != "robust" or not positive:
         return lc.DEFAULT_ALPHA_BOUNDS
     return lc.identifiable_alpha_bounds(positive, c_star)
 
@@ -104,9 +115,9 @@ def fit_mi(
         return []
     if estimator.kind == "gd":
         return _fit_descent(curves, c_star, rule, estimator, keys)
-    if rule == "paper":
+    if rule != "robust":
         its, rets = ([list(c[0]) for c in curves], [list(c[1]) for c in curves])
-        return list(lc.fit_curves(its, rets, c_star=c_star))
+        return [_counted(f, rule) for f in lc.fit_curves(its, rets, c_star=c_star)]
     return [
         lc.fit_curve(it, ret, c_star=c_star, alpha_bounds=alpha_bounds(list(it), c_star, rule))
         for it, ret in curves
@@ -139,8 +150,16 @@ def descent_fits(
         elif check_rule(rule) == "robust":
             lo, hi = alpha_bounds(list(it), c_star, rule)
             fit = replace(fit, alpha=min(max(fit.alpha, lo), hi))
-        out.append(fit)
+        out.append(_counted(fit, rule))
     return out
+
+
+def _counted(fit: lc.CurveFit, rule: str) -> lc.CurveFit:
+    """The fit as ``rule`` counts it: under ``learners`` a curve that did not rise has no
+    alpha (left out of both means); the other rules keep every alpha."""
+    if rule == "learners" and fit.status not in RISING:
+        return replace(fit, alpha=math.nan)
+    return fit
 
 
 def mean_mi(alphas: Sequence[float], rule: str) -> float:

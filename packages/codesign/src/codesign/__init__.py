@@ -5,8 +5,7 @@ Library use mirrors the command line: ``start(folder, RunConfig(...), workers, r
 ``resume(folder, ...)``, ``reevaluate(folder, ...)``, and :class:`RunStore` to read results.
 """
 
-__version__ = "0.1.0"
-
+from codesign._version import __version__
 from codesign.config import PRESETS, ConfigError, RunConfig, preset
 from codesign.store import RunStore, StoreError
 

@@ -24,7 +24,10 @@ from scipy import stats
 import adacontrol as ac
 import learncurve as lc
 import morph_evolve as me
+from codesign import schedules
 from codesign.config import RunConfig
+from codesign.schedules import parse_schedule
+from codesign.searches import search_kind
 from codesign.store import RunStore
 
 DEFAULT_MI_RULE = "robust"
@@ -54,14 +57,8 @@ class RunData:
         paper's 1.1 form their own group (``adacontrol r_thr=1.04``), other searches than the
         GA are named first (``morphvae fixed:1000``)."""
         cfg = self.config
-        label = cfg.schedule
-        if cfg.schedule == "adacontrol" and cfg.mi_rule != RunConfig.mi_rule:
-            label += f" mi={cfg.mi_rule}"
-        if cfg.mi_fit != RunConfig.mi_fit:
-            label += f" fit={cfg.mi_fit}"
-        if cfg.schedule == "adacontrol" and cfg.r_thr != RunConfig.r_thr:
-            label += f" r_thr={cfg.r_thr:g}"
-        if cfg.search != "ga":
+        label = schedules.label(cfg)
+        if search_kind(cfg.search).in_label:
             label = f"{cfg.search} {label}"
         return (cfg.task, label)
 
@@ -341,8 +338,8 @@ def threshold_sweep(runs: Sequence[RunData], top: float = 0.05) -> list[dict]:
     out = []
     for key, group in group_runs(runs).items():
         cfg = group[0].config
-        if cfg.schedule != "adacontrol":
-            continue
+        if "r_thr" not in parse_schedule(cfg.schedule).entry.setting_fields:
+            continue  # only schedules with a threshold form a sweep
         out.append({"group": key, "r_thr": cfg.r_thr, "mi_rule": cfg.mi_rule,
                     "iterations": float(np.mean([total_iterations(r) for r in group])),
                     "diversity": div[key]["diversity"], "bodies": div[key]["bodies"]})  # fmt: skip
@@ -362,6 +359,7 @@ def high_performer_diversity(runs: Sequence[RunData], top: float = 0.05) -> dict
             "bodies": len(grids),
             "diversity": me.diversity(grids) if len(grids) >= 2 else math.nan,
             "iterations_per_evaluation": float(np.mean(per_eval)),
+            "fixed_budget": len(set(group[0].config.training_range())) == 1,
         }
     return {"measure": measure, "groups": out}
 

@@ -9,6 +9,7 @@ from pathlib import Path
 
 import click
 
+from adacontrol.mi import MI_FITS, MI_RULES
 from codesign.config import (
     PRESETS,
     ConfigError,
@@ -17,9 +18,11 @@ from codesign.config import (
     normalise_task,
     preset,
 )
+from codesign.errors import StoreError, WorkerError
 from codesign.inspect_run import EXPORT_TABLES
-from codesign.store import RunStore, StoreError
-from codesign.workers import WorkerError
+from codesign.schedules import SCHEDULES, syntaxes
+from codesign.searches import SEARCHES
+from codesign.store import RunStore
 
 EXPECTED = (ConfigError, StoreError, WorkerError)
 
@@ -105,55 +108,83 @@ def _progress_options(f):
     return f
 
 
-@main.command()
+class _RunCommand(click.Command):
+    """``codesign run``: its schedule and search options are read from the registries each
+    time the command parses or shows help, so a kind registered later appears as well."""
+
+    def get_params(self, ctx: click.Context) -> list[click.Parameter]:
+        params = super().get_params(ctx)
+        return params[:1] + _registry_options() + params[1:]  # after --task
+
+
+def _registry_options() -> list[click.Option]:
+    """``--schedule``, ``--search`` and each registered kind's own settings."""
+    defaults = RunConfig()
+    options = [
+        click.Option(["--schedule"], help=f"{syntaxes()}."),
+        click.Option(
+            ["--search"],
+            type=click.Choice(list(SEARCHES)),
+            help="Design search: " + "; ".join(k.summary for k in SEARCHES.values()) + ".",
+        ),
+    ]
+    seen = {"schedule", "search"}
+    for kind in [*SCHEDULES.values(), *SEARCHES.values()]:
+        for setting in kind.settings:
+            if setting.field in seen:
+                continue
+            seen.add(setting.field)
+            kind_type = type(getattr(defaults, setting.field))
+            options.append(
+                click.Option(
+                    [setting.flag, setting.field],
+                    type=click.Choice(setting.choices) if setting.choices else kind_type,
+                    help=setting.help,
+                )
+            )
+    return options
+
+
+@main.command(cls=_RunCommand)
 @click.option(
     "--task",
     help="Any of EvoGym's 32 task ids, e.g. Walker-v0, Carrier-v0, Climber-v0 (`codesign "
     "doctor` lists them).",
 )
-@click.option("--schedule", help="adacontrol, fixed:<C> or fitcontrol:<delta>.")
 @click.option(
     "--budget", type=int, help="Distinct bodies to evaluate (initial population included)."
 )
 @click.option("--population", type=int, help="Bodies per generation.")
 @click.option("--seed", type=int, help="Run seed.")
-@click.option("--L", "L", type=int, help="AdaControl: lower training budget.")
-@click.option("--U", "U", type=int, help="AdaControl: upper training budget.")
-@click.option("--I", "I", type=int, help="AdaControl: iterations per pseudo step.")
-@click.option("--r-thr", "r_thr", type=float, help="AdaControl: MI-ratio threshold.")
 @click.option("--c-star", "c_star", type=float, help="C* of the learning-curve model.")
 @click.option(
     "--mi-rule",
-    type=click.Choice(["paper", "robust"]),
-    help="Which alphas count as MI and how they average (AdaControl's ratio).",
+    type=click.Choice(MI_RULES),
+    help="Which alphas count as MI and how they average (AdaControl's ratio): the paper's, "
+    "robust, or learners (only curves that rose; this toolkit's own).",
 )
 @click.option(
     "--mi-fit",
-    type=click.Choice(["exact", "gd"]),
+    type=click.Choice(MI_FITS),
     help="MI estimator: exact least squares (default) or the paper's gradient descent.",
 )
-@click.option("--mi-gd-steps", type=int, help="gd: Adam steps per fit (2000).")
-@click.option("--mi-gd-lr", "mi_gd_learning_rate", type=float, help="gd: Adam step size (0.05).")
+@click.option("--mi-gd-steps", type=int, help=f"gd: Adam steps per fit ({RunConfig.mi_gd_steps}).")
 @click.option(
-    "--mi-gd-init-scale", type=float, help="gd: spread of the random start, N(0, s^2) (1.0)."
+    "--mi-gd-lr",
+    "mi_gd_learning_rate",
+    type=float,
+    help=f"gd: Adam step size ({RunConfig.mi_gd_learning_rate:g}).",
+)
+@click.option(
+    "--mi-gd-init-scale",
+    type=float,
+    help=f"gd: spread of the random start, N(0, s^2) ({RunConfig.mi_gd_init_scale:g}).",
 )
 @click.option("--survivor-rule", type=click.Choice(["prefix", "evogym"]))
-@click.option("--fit-increment", type=int, help="FitControl: iterations per increment.")
-@click.option("--fit-min", type=int, help="FitControl: first budget.")
-@click.option("--fit-max", type=int, help="FitControl: largest budget.")
+@click.option("--survival-start", type=float, help="GA: survival fraction at the start.")
+@click.option("--min-survivors", type=int, help="GA: floor on survivors.")
 @click.option("--eval-interval", type=int, help="PPO iterations between curve points.")
 @click.option("--checkpoint-every", type=int, help="Commit training at multiples of this.")
-@click.option(
-    "--search",
-    type=click.Choice(["ga", "morphvae", "laser"]),
-    help="Design search: EvoGym's GA (default), MorphVAE or LASeR.",
-)
-@click.option("--llm-url", help="LASeR: OpenAI-compatible base URL, e.g. http://host:8000/v1.")
-@click.option("--llm-model", help="LASeR: model name (API key from OPENAI_API_KEY).")
-@click.option("--vae-tau", "vae_tau", type=float, help="MorphVAE: refit temperature tau.")
-@click.option(
-    "--vae-explore", "vae_explore", type=float, help="MorphVAE: share of exploration proposals."
-)
 @click.option("--config", "config_file", type=click.Path(dir_okay=False), help="TOML settings.")
 @click.option(
     "--preset", "preset_name", type=click.Choice(sorted(PRESETS)), help="Settings preset."
@@ -323,7 +354,7 @@ def export(folder, fmt, table, out) -> None:
 )
 @click.option(
     "--mi-rule",
-    type=click.Choice(["robust", "paper"]),
+    type=click.Choice(MI_RULES),
     default="robust",
     show_default=True,
     help="How MI statistics fit and average alphas (adacontrol.mi).",
@@ -510,14 +541,12 @@ def _print_estimate(plan, workers, quiet, statuses=None) -> float:
     lines = []
     for cell in cells:
         work = studies.run_work(cell.config, plan.reevaluate)
-        cost = per_task[cell.config.task].body_iteration_seconds(
-            cell.config.eval_interval, cell.config.checkpoint_every
-        )
+        cost = per_task[cell.config.task].core_seconds(cell.config, work.high)
         total_low += work.low
         total_high += work.high
-        seconds += work.high * cost
+        seconds += cost
         amount = f"{work.high:,}" if work.exact else f"{work.low:,}-{work.high:,}"
-        lines.append(f"  {cell.name:<48} {amount:>22}  {work.high * cost / 3600:8.2f}")
+        lines.append(f"  {cell.name:<48} {amount:>22}  {cost / 3600:8.2f}")
     n = workers or os.cpu_count() or 1
     if not quiet:
         click.echo(f"{'run':<50} {'PPO body-iterations':>22}  core-hours")

@@ -8,86 +8,18 @@ from __future__ import annotations
 
 import dataclasses
 import json
-import re
 import tomllib
 from dataclasses import dataclass, fields
 from pathlib import Path
-from typing import Any, NamedTuple
+from typing import Any
 
-SEARCHES = ("ga", "morphvae", "laser")
+from codesign.components import check_components
+from codesign.errors import ConfigError
+from codesign.schedules import parse_schedule
+from codesign.schedules import training_range as _training_range
+from codesign.searches import SEARCHES
 
-
-class ConfigError(ValueError):
-    """A run setting is missing, unknown or out of range (the message names it)."""
-
-
-class ScheduleSpec(NamedTuple):
-    """A parsed ``--schedule``: its kind and, for ``fixed`` and ``fitcontrol``, its number."""
-
-    kind: str  # adacontrol | fixed | fitcontrol
-    value: float | None = None  # fixed: the budget C; fitcontrol: delta
-
-
-def parse_schedule(text: str) -> ScheduleSpec:
-    """``adacontrol``, ``fixed:<C>`` (C >= 1) or ``fitcontrol:<delta>`` (delta >= 0), or
-    :class:`ConfigError` naming what is wrong; the one parser of the schedule string."""
-    kind, _, arg = text.partition(":")
-    if kind == "adacontrol":
-        if arg:
-            raise ConfigError("schedule 'adacontrol' takes no argument (use --L/--U/...)")
-        return ScheduleSpec(kind)
-    if kind == "fixed":
-        if not arg.isdigit() or int(arg) < 1:
-            raise ConfigError(f"schedule {text!r}: use fixed:<C> with C >= 1")
-        return ScheduleSpec(kind, int(arg))
-    if kind == "fitcontrol":
-        try:
-            delta = float(arg)
-        except ValueError:
-            raise ConfigError(
-                f"schedule {text!r}: use fitcontrol:<delta> with delta >= 0"
-            ) from None
-        if not delta >= 0:
-            raise ConfigError(f"schedule {text!r}: delta must be >= 0")
-        return ScheduleSpec(kind, delta)
-    raise ConfigError(
-        f"unknown schedule {text!r}; use adacontrol, fixed:<C> or fitcontrol:<delta>"
-    )
-
-
-def _check_components(cfg: RunConfig) -> None:
-    """Build the schedule, the GA config and (for MorphVAE) its config from ``cfg``: each
-    package checks its own settings, and a bad one becomes one ConfigError line."""
-    from codesign.run import ga_config, make_schedule, vae_config
-
-    for what, build in (
-        (
-            f"schedule {cfg.schedule} (--L/--U/--I/--r-thr/--c-star/--fit-*/--mi-gd-*)",
-            make_schedule,
-        ),
-        ("GA settings (--population/--survival-start/--min-survivors)", ga_config),
-        ("MorphVAE settings (--vae-tau/--vae-explore)", vae_config),
-    ):
-        try:
-            build(cfg)
-        except ValueError as exc:
-            message = re.sub(r"\b\w+\b", lambda m: _SETTING.get(m[0], m[0]), str(exc))
-            raise ConfigError(f"{what}: {message}") from None
-
-
-# the packages' parameter names -> the run settings (and CLI options) they come from
-_SETTING = {
-    "population_size": "population",
-    "max_evaluations": "budget",
-    "increment": "fit_increment",
-    "min_budget": "fit_min",
-    "max_budget": "fit_max",
-    "tau": "vae_tau",
-    "explore_rate": "vae_explore",
-    "steps": "mi_gd_steps",
-    "learning_rate": "mi_gd_learning_rate",
-    "init_scale": "mi_gd_init_scale",
-}
+__all__ = ["PRESETS", "ConfigError", "RunConfig", "load_toml", "normalise_task", "preset"]
 
 
 @dataclass(frozen=True)
@@ -97,7 +29,8 @@ class RunConfig:
     task: str = "Carrier-v0"
     """EvoGym task name (bare, e.g. ``Carrier-v0``)."""
     schedule: str = "adacontrol"
-    """``adacontrol``, ``fixed:<C>`` or ``fitcontrol:<delta>``."""
+    """A registered schedule (:mod:`codesign.schedules`): ``adacontrol``, ``fixed:<C>``,
+    ``fitcontrol:<delta>``."""
     budget: int = 1000
     """Distinct bodies evaluated, the initial population included (EvoGym's convention)."""
     population: int = 25
@@ -117,7 +50,8 @@ class RunConfig:
     mi_rule: str = "paper"
     """Which fitted alphas count as MI and how they are averaged (``adacontrol.mi``):
     ``paper`` (plain means, linear/saturated fits at learncurve's 1e-3/1e3 bounds) or
-    ``robust`` (alphas censored at what a curve's points identify, geometric means)."""
+    ``robust`` (alphas censored at what a curve's points identify, geometric means) or
+    ``learners`` (this toolkit's own: the paper's, over the curves that rose only)."""
     mi_fit: str = "exact"
     """How each curve's alpha is estimated (``adacontrol.mi.MIFit``): ``exact``
     (learncurve's global least squares) or ``gd`` (the paper's gradient descent from a random
@@ -148,8 +82,9 @@ class RunConfig:
     reevaluate_iterations: int = 3000
     """Default training budget of ``codesign reevaluate`` (strong control)."""
     search: str = "ga"
-    """Design search: ``ga`` (EvoGym's GA, morph-evolve), ``morphvae`` (morph-vae) or
-    ``laser`` (morph-laser: GA offspring from a chat model)."""
+    """A registered design search (:mod:`codesign.searches`): ``ga`` (EvoGym's GA,
+    morph-evolve), ``morphvae`` (morph-vae) or ``laser`` (morph-laser: GA offspring from a
+    chat model)."""
     vae_tau: float = 1.5
     """MorphVAE: inverse temperature of the fitness-weighted refit (0.7 in the second
     published variant)."""
@@ -184,15 +119,11 @@ class RunConfig:
                 self.search in SEARCHES,
                 f"unknown search {self.search!r}; choose one of {', '.join(SEARCHES)}",
             ),
-            (
-                self.search != "laser" or (bool(self.llm_url) and bool(self.llm_model)),
-                "search laser needs --llm-url (an OpenAI-compatible endpoint) and --llm-model",
-            ),
         ]
         for ok, message in checks:
             if not ok:
                 raise ConfigError(message)
-        _check_components(self)  # what the schedule, the GA and MorphVAE check themselves
+        check_components(self)  # what the schedule, the GA and the search check themselves
         first, _ = self.training_range()
         if first < self.eval_interval:
             raise ConfigError(
@@ -215,14 +146,10 @@ class RunConfig:
         return ac.MIFit(self.mi_fit, descent, seed=self.seed)
 
     def training_range(self) -> tuple[int, int]:
-        """The least and the most iterations the schedule trains a body to: C for
-        ``fixed:C``, L and U for AdaControl, fit_min and fit_max for FitControl."""
-        spec = parse_schedule(self.schedule)
-        if spec.kind == "fixed":
-            return int(spec.value), int(spec.value)
-        if spec.kind == "adacontrol":
-            return self.L, self.U
-        return self.fit_min, self.fit_max
+        """The least and the most iterations the schedule trains a body to (its registry
+        entry says: C for ``fixed:C``, L and U for AdaControl, fit_min and fit_max for
+        FitControl)."""
+        return _training_range(self)
 
     def to_json(self) -> str:
         return json.dumps(dataclasses.asdict(self), sort_keys=True)

@@ -17,7 +17,7 @@ import numpy as np
 
 from codesign.store import RunStore
 from codesign.training import SegmentJob, member_seed
-from codesign.workers import LocalExecutor
+from codesign.workers import Executor
 
 
 def next_stop(level: int, every: int) -> int:
@@ -32,7 +32,7 @@ class StoredTrainer:
         self,
         store: RunStore,
         kind: str,
-        executor: LocalExecutor,
+        executor: Executor,
         reporter,
         bodies: dict[int, np.ndarray] | None = None,
     ) -> None:

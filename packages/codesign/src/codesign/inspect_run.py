@@ -16,7 +16,6 @@ MATERIAL_STYLES = {
     4: "black on dodger_blue2",
     5: "black on grey30",
 }
-EXPORT_TABLES = ("bodies", "curves", "ppo", "steps", "generations", "llm")
 
 
 def summary(store: RunStore) -> dict:
@@ -133,123 +132,92 @@ def _fmt(x) -> str:
     return "" if x is None else str(x)
 
 
+Rows = tuple[list[str], list[list]]  # a CSV header and its rows
+
+
+def _bodies(store: RunStore) -> Rows:
+    last = {r["body_id"]: r for r in store.evaluations()}
+    reev = store.reevaluations()
+    ctrl = {b: lvl for b, (lvl, _) in store.controllers("run").items()}
+    header = ["body_id", "hash", "parent_id", "generation", "voxels", "actuators", "fitness",
+              "budget", "alpha", "potential", "fit_status", "iterations_trained",
+              "true_fitness", "true_potential", "true_alpha"]  # fmt: skip
+    rows = []
+    for b, info in store.bodies().items():
+        e, r = last.get(b, {}), reev.get(b, {})
+        values = (b, info["hash"], info["parent_id"], info["generation"], info["voxels"],
+                  info["actuators"], e.get("fitness"), e.get("budget"), e.get("alpha"),
+                  e.get("potential"), e.get("status"), ctrl.get(b, -1) + 1, r.get("fitness"),
+                  r.get("potential"), r.get("alpha"))  # fmt: skip
+        rows.append([_fmt(v) for v in values])
+    return header, rows
+
+
+def _curves(store: RunStore) -> Rows:
+    rows = [
+        [b, kind, it, _fmt(v)]
+        for kind in ("run", "reeval")
+        for b, pts in sorted(store.curves(kind).items())
+        for it, v in pts
+    ]
+    return ["body_id", "kind", "iteration", "return"], rows
+
+
+def _ppo(store: RunStore) -> Rows:
+    rows = [
+        [r["body_id"], kind, r["iteration"], *(_fmt(r[n]) for n in PPO_STATS)]
+        for kind in ("run", "reeval")
+        for r in store.ppo_stats(kind)
+    ]
+    return ["body_id", "kind", "iteration", *PPO_STATS], rows
+
+
+def _steps(store: RunStore) -> Rows:
+    numbers = ["generation", "step", "budget", "ratio", "mean_alpha_survivors",
+               "mean_alpha_population"]  # fmt: skip
+    rows = [
+        [_fmt(p[n]) for n in numbers] + [" ".join(map(str, p["survivors"]))]
+        for p in store.pseudo_steps()
+    ]
+    return [*numbers, "survivors"], rows
+
+
+def _generations(store: RunStore) -> Rows:
+    numbers = ["generation", "evaluations", "iterations_trained", "cumulative_iterations"]
+    rows = [
+        [g[n] for n in numbers] + [" ".join(map(str, g["survivors"]))]
+        for g in store.generations().values()
+    ]
+    return [*numbers, "survivors"], rows
+
+
+def _llm(store: RunStore) -> Rows:
+    given, answered = ["call", "generation", "messages", "params"], ["answer", "error"]
+    rows = [[r[n] for n in given] + [_fmt(r[n]) for n in answered] for r in store.llm_calls()]
+    return given + answered, rows
+
+
+# ``codesign export --table NAME``: each table's header and rows
+EXPORTS = {
+    "bodies": _bodies,
+    "curves": _curves,
+    "ppo": _ppo,
+    "steps": _steps,
+    "generations": _generations,
+    "llm": _llm,
+}
+EXPORT_TABLES = tuple(EXPORTS)
+
+
 def export(store: RunStore, table: str) -> str:
     """One table of the run as CSV text; rows sorted by ids, so equal runs diff equal."""
-    out = io.StringIO()
-    w = csv.writer(out, lineterminator="\n")
-    if table == "bodies":
-        bodies = store.bodies()
-        last = {r["body_id"]: r for r in store.evaluations()}
-        reev = store.reevaluations()
-        ctrl = {b: lvl for b, (lvl, _) in store.controllers("run").items()}
-        w.writerow(
-            [
-                "body_id",
-                "hash",
-                "parent_id",
-                "generation",
-                "voxels",
-                "actuators",
-                "fitness",
-                "budget",
-                "alpha",
-                "potential",
-                "fit_status",
-                "iterations_trained",
-                "true_fitness",
-                "true_potential",
-                "true_alpha",
-            ]
-        )
-        for b, info in bodies.items():
-            e, r = last.get(b, {}), reev.get(b, {})
-            w.writerow(
-                [
-                    _fmt(v)
-                    for v in (
-                        b,
-                        info["hash"],
-                        info["parent_id"],
-                        info["generation"],
-                        info["voxels"],
-                        info["actuators"],
-                        e.get("fitness"),
-                        e.get("budget"),
-                        e.get("alpha"),
-                        e.get("potential"),
-                        e.get("status"),
-                        ctrl.get(b, -1) + 1,
-                        r.get("fitness"),
-                        r.get("potential"),
-                        r.get("alpha"),
-                    )
-                ]
-            )
-    elif table == "curves":
-        w.writerow(["body_id", "kind", "iteration", "return"])
-        for kind in ("run", "reeval"):
-            for b, pts in sorted(store.curves(kind).items()):
-                for it, v in pts:
-                    w.writerow([b, kind, it, _fmt(v)])
-    elif table == "ppo":
-        w.writerow(["body_id", "kind", "iteration", *PPO_STATS])
-        for kind in ("run", "reeval"):
-            for r in store.ppo_stats(kind):
-                w.writerow([r["body_id"], kind, r["iteration"], *(_fmt(r[n]) for n in PPO_STATS)])
-    elif table == "steps":
-        w.writerow(
-            [
-                "generation",
-                "step",
-                "budget",
-                "ratio",
-                "mean_alpha_survivors",
-                "mean_alpha_population",
-                "survivors",
-            ]
-        )
-        for p in store.pseudo_steps():
-            w.writerow(
-                [
-                    _fmt(v)
-                    for v in (
-                        p["generation"],
-                        p["step"],
-                        p["budget"],
-                        p["ratio"],
-                        p["mean_alpha_survivors"],
-                        p["mean_alpha_population"],
-                    )
-                ]
-                + [" ".join(map(str, p["survivors"]))]
-            )
-    elif table == "generations":
-        w.writerow(
-            [
-                "generation",
-                "evaluations",
-                "iterations_trained",
-                "cumulative_iterations",
-                "survivors",
-            ]
-        )
-        for g in store.generations().values():
-            w.writerow(
-                [
-                    g["generation"],
-                    g["evaluations"],
-                    g["iterations_trained"],
-                    g["cumulative_iterations"],
-                    " ".join(map(str, g["survivors"])),
-                ]
-            )
-    elif table == "llm":
-        w.writerow(["call", "generation", "messages", "params", "answer", "error"])
-        for r in store.llm_calls():
-            w.writerow([r["call"], r["generation"], r["messages"], r["params"],
-                        _fmt(r["answer"]), _fmt(r["error"])])  # fmt: skip
-    else:
+    if table not in EXPORTS:
         raise ValueError(f"unknown table {table!r}; choose one of {', '.join(EXPORT_TABLES)}")
+    header, rows = EXPORTS[table](store)
+    out = io.StringIO()
+    writer = csv.writer(out, lineterminator="\n")
+    writer.writerow(header)
+    writer.writerows(rows)
     return out.getvalue()
 
 
@@ -277,9 +245,7 @@ def show_study(folder, console) -> None:
         if cost is None:
             eta, unknown = "?", unknown or left > 0
         else:
-            seconds = left * cost.body_iteration_seconds(
-                r.config.eval_interval, r.config.checkpoint_every
-            )
+            seconds = cost.core_seconds(r.config, left)
             remaining_seconds += seconds
             eta = "" if left == 0 else ("<= " if not r.work.exact else "") + hours(seconds)
         best = f"{r.best_fitness:.4f}" if math.isfinite(r.best_fitness) else ""

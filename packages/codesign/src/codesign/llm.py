@@ -7,13 +7,15 @@ from __future__ import annotations
 
 import json
 
-from codesign.store import RunStore, StoreError
+from codesign.errors import StoreError
 
 
 class RecordedChat:
     """The ``chat(messages, params)`` LASeR's search calls, over a run store and a client."""
 
-    def __init__(self, store: RunStore, client, generation_of) -> None:
+    def __init__(self, store, client, generation_of) -> None:
+        """``store``: the run's :class:`~codesign.store.RunStore` (its ``llm_call`` and
+        ``add_llm_call``); ``client``: a :class:`morph_laser.ChatClient`."""
         self.store, self.client = store, client
         self.generation_of = generation_of  # () -> the generation whose offspring are asked
         self.calls = 0  # calls made by this run so far (replayed ones included)

@@ -161,7 +161,7 @@ def from_mapping(data: dict[str, Any], source: str = "plan") -> StudyPlan:
         every = table.get("all", False)
         if "top" in table and every:
             raise ConfigError(f"{source}: [reevaluate] takes top or all = true, not both")
-        top = table.get("top", 0.05)
+        top = table.get("top", Reevaluation.top)
         if not every and not (isinstance(top, (int, float)) and 0 < top <= 1):
             raise ConfigError(f"{source}: [reevaluate] top must be a fraction in (0, 1]")
         reeval = Reevaluation(iterations, None if every else float(top))
@@ -220,19 +220,25 @@ def to_toml(plan: StudyPlan) -> str:
     return "\n".join(lines) + "\n"
 
 
+# The paper's grid, beyond the run defaults (which are the paper's: RunConfig): its tasks,
+# fixed budgets, FitControl's delta, seeds, threshold sweep and strong-control re-evaluation.
 PAPER_TASKS = ["Carrier-v0", "Pusher-v0", "BridgeWalker-v0"]
+PAPER_FIXED_BUDGETS = (200, 500, 1000, 2000, 3000)
+PAPER_FITCONTROL_DELTA = 0.1
+PAPER_SEEDS = (0, 1, 2, 3, 4)
 THRESHOLDS = [1.04, 1.07, 1.1, 1.13, 1.16, 1.2]
+PAPER_REEVALUATION = Reevaluation(RunConfig.reevaluate_iterations, top=0.05)
 
 
 def _paper() -> StudyPlan:
-    schedules = [f"fixed:{c}" for c in (200, 500, 1000, 2000, 3000)]
+    schedules = [f"fixed:{c}" for c in PAPER_FIXED_BUDGETS]
     return StudyPlan(
         base={"preset": "paper"},
         grids=(
             {
                 "task": tuple(PAPER_TASKS),
-                "schedule": (*schedules, "adacontrol", "fitcontrol:0.1"),
-                "seed": (0, 1, 2, 3, 4),
+                "schedule": (*schedules, "adacontrol", f"fitcontrol:{PAPER_FITCONTROL_DELTA:g}"),
+                "seed": PAPER_SEEDS,
             },
             {
                 "task": tuple(PAPER_TASKS),
@@ -241,7 +247,7 @@ def _paper() -> StudyPlan:
                 "seed": (0,),
             },
         ),
-        reevaluate=Reevaluation(3000, 0.05),
+        reevaluate=PAPER_REEVALUATION,
         name="paper",
         notes="The paper's grid: 3 tasks x 7 schedules x 5 seeds, a threshold sweep of\n"
         "AdaControl (seed 0), every run re-evaluated with 3000 iterations (top 5 %).\n"
@@ -258,23 +264,23 @@ REDUCED_SCALE = 20
 
 
 def _reduced() -> StudyPlan:
-    scale = REDUCED_SCALE
-    schedules = [f"fixed:{c // scale}" for c in (200, 500, 1000, 2000, 3000)]
+    scale, paper = REDUCED_SCALE, RunConfig()
+    schedules = [f"fixed:{c // scale}" for c in PAPER_FIXED_BUDGETS]
     return StudyPlan(
         base={
             "task": "Walker-v0",
             "budget": 30,
             "population": 10,
-            "L": 500 // scale,
-            "U": 2000 // scale,
-            "I": 100 // scale,
-            "c_star": 3000.0 / scale,
-            "fit_increment": 100 // scale,
-            "fit_min": 500 // scale,
-            "fit_max": 2000 // scale,
+            "L": paper.L // scale,
+            "U": paper.U // scale,
+            "I": paper.I // scale,
+            "c_star": paper.c_star / scale,
+            "fit_increment": paper.fit_increment // scale,
+            "fit_min": paper.fit_min // scale,
+            "fit_max": paper.fit_max // scale,
             "eval_interval": 5,
             "checkpoint_every": 10,
-            "reevaluate_iterations": 3000 // scale,
+            "reevaluate_iterations": paper.reevaluate_iterations // scale,
         },
         grids=(
             {"schedule": (*schedules, "adacontrol", "fitcontrol:0.05"), "seed": (0, 1, 2)},
@@ -287,7 +293,7 @@ def _reduced() -> StudyPlan:
                 "seed": (0,),
             },
         ),
-        reevaluate=Reevaluation(3000 // scale, 0.25),
+        reevaluate=Reevaluation(paper.reevaluate_iterations // scale, 0.25),
         name="reduced",
         notes="The paper's grid shape at 1/20 of its training budgets, on Walker-v0, sized\n"
         "to finish in about two hours on a 2-core machine: C* 150, L 25, U 100, I 5, fixed\n"
@@ -309,13 +315,14 @@ PAPER_SCALE_BUDGET = 100
 def _paper_scale() -> StudyPlan:
     grids: list[dict[str, tuple]] = []
     for task in PAPER_TASKS:
-        grids.append({"task": (task,), "schedule": ("adacontrol", "fixed:500"), "seed": (0,)})
+        grids.append({"task": (task,), "schedule": ("adacontrol", f"fixed:{RunConfig.L}"),
+                      "seed": (0,)})  # fmt: skip
         grids.append({"task": (task,), "schedule": ("adacontrol",), "mi_fit": ("gd",),
                       "seed": (0,)})  # fmt: skip
     return StudyPlan(
         base={"preset": "paper", "budget": PAPER_SCALE_BUDGET},
         grids=tuple(grids),
-        reevaluate=Reevaluation(3000, 0.05),
+        reevaluate=PAPER_REEVALUATION,
         name="paper-scale",
         notes="AdaControl at the paper's own scale: the paper preset (population 25, L 500,\n"
         "U 2000, I 100, r_thr 1.1, C* 3000, a curve point every 50) for 100 bodies per run\n"

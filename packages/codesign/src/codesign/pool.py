@@ -1,4 +1,5 @@
-"""One pool of single-threaded training workers shared by every run of a study.
+"""The worker engine: one pool of single-threaded training workers, for a study's runs or a
+single run's own workers (:func:`executor`).
 
 Runs hand their training shards to the pool with a priority (the run's place in the plan);
 whenever a worker is free it takes the queued shard of lowest priority, so the earliest runs
@@ -27,13 +28,15 @@ from concurrent.futures import Future
 from dataclasses import dataclass, field
 from multiprocessing.connection import Connection, wait
 
+from codesign.errors import WorkerError
 from codesign.training import SegmentJob, run_segment
 from codesign.workers import (
     ONE_THREAD,
-    WorkerError,
-    _worker_main,
+    Executor,
+    LocalExecutor,
     one_thread_environment,
     stop_workers,
+    worker_main,
 )
 
 RETRIES = 3  # runs of a shard after the first whose worker died, before the run fails
@@ -153,7 +156,8 @@ class ShardPool:
 
 
 class PoolClient:
-    """The ``run(jobs, progress)`` executor interface of :mod:`codesign.workers`, over a pool."""
+    """The :class:`~codesign.workers.Executor` a run's trainer uses, over a pool: its shards
+    queue with the run's priority."""
 
     def __init__(self, pool: ShardPool, priority: int) -> None:
         self.pool, self.priority = pool, priority
@@ -174,12 +178,13 @@ class _Slot:
 
     def __init__(self, ctx) -> None:
         parent, child = ctx.Pipe()
-        self.proc = ctx.Process(target=_worker_main, args=(child,), daemon=True)
+        self.proc = ctx.Process(target=worker_main, args=(child,), daemon=True)
         self.proc.start()
         child.close()
         self.conn: Connection = parent
         self.item: _Queued | None = None
         self.since = 0.0
+        self.threads: dict[str, int] | None = None  # the worker's first message says them
 
 
 class LocalPool(ShardPool):
@@ -202,6 +207,16 @@ class LocalPool(ShardPool):
 
     def worker_pids(self) -> list[int]:
         return [slot.proc.pid for slot in self._slots]
+
+    def thread_counts(self, timeout: float = 300.0) -> list[dict[str, int]]:
+        """numba and torch thread counts of each worker (all 1 by design), as each worker
+        reported them when it started."""
+        deadline = time.perf_counter() + timeout
+        while any(slot.threads is None for slot in self._slots):
+            if time.perf_counter() > deadline:
+                raise WorkerError("the workers did not report their thread counts")
+            time.sleep(0.05)
+        return [dict(slot.threads) for slot in self._slots]
 
     def _replace(self, slot: _Slot) -> _Slot:
         with contextlib.suppress(OSError):
@@ -234,7 +249,11 @@ class LocalPool(ShardPool):
                         slot.conn.send((0, item.job))
                     except OSError:
                         self._lost(slot)
-            busy = {slot.conn: slot for slot in self._slots if slot.item is not None}
+            busy = {  # a worker that has not said its thread counts yet is listened to too
+                slot.conn: slot
+                for slot in self._slots
+                if slot.item is not None or slot.threads is None
+            }
             for conn in wait([self._wake_r, *busy], timeout=1.0):
                 if conn is self._wake_r:
                     while self._wake_r.poll():
@@ -246,7 +265,9 @@ class LocalPool(ShardPool):
                 except (EOFError, OSError):
                     self._lost(slot)
                     continue
-                if kind == "progress":
+                if kind == "threads":
+                    slot.threads = payload
+                elif kind == "progress":
                     if slot.item.progress is not None:
                         slot.item.progress(payload)
                 elif kind == "done":
@@ -389,6 +410,31 @@ class RayPool(ShardPool):
             ray.cancel(ref, force=True)
         if self._owns:
             ray.shutdown()
+
+
+class RunPool(PoolClient):
+    """A single run's own worker processes: a :class:`LocalPool` for this run alone, so that
+    a run replaces a dead worker and retries its shard exactly as a study does."""
+
+    def __init__(self, workers: int) -> None:
+        super().__init__(LocalPool(workers), priority=0)
+
+    def thread_counts(self) -> list[dict[str, int]]:
+        return self.pool.thread_counts()
+
+    def close(self) -> None:
+        self.pool.close()
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.close()
+
+
+def executor(workers: int) -> Executor:
+    """Where a run's shards go: this process for one worker, its own pool otherwise."""
+    return LocalExecutor() if workers <= 1 else RunPool(workers)
 
 
 def make_pool(backend: str, workers: int | None, address: str | None = None) -> ShardPool:

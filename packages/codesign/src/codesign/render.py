@@ -10,8 +10,11 @@ import numpy as np
 
 from codesign.store import RunStore, StoreError
 from codesign.training import _load, evaluation_episode, ppo_config
+from voxelsim.constants import MATERIAL_COLORS
 
-VOXEL_COLORS = {0: "#ffffff", 1: "#262626", 2: "#bdbdbd", 3: "#fe9e44", 4: "#86b7e8"}
+VOXEL_COLORS = {  # voxelsim's colour of each robot material, as matplotlib takes it
+    code: tuple(channel / 255 for channel in rgb) for code, rgb in MATERIAL_COLORS.items()
+}
 
 
 def best_body(store: RunStore) -> int:

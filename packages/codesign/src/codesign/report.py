@@ -382,13 +382,13 @@ def diversity(runs, groups, colors, out) -> Section:
         if math.isfinite(g["diversity"]):
             ax.scatter([g["iterations_per_evaluation"]], [g["diversity"]], color=colors[key],
                        s=40, label=_label(key))  # fmt: skip
-            if key[1].startswith("fixed:"):
+            if g["fixed_budget"]:
                 fx.append(g["iterations_per_evaluation"])
                 fy.append(g["diversity"])
     if len(fx) >= 2 and np.ptp(fx) > 0:
         k, c = np.polyfit(fx, fy, 1)
         xs = np.linspace(min(fx), max(fx), 20)
-        ax.plot(xs, k * xs + c, "k--", lw=1, label="fit over fixed:C")
+        ax.plot(xs, k * xs + c, "k--", lw=1, label="fit over fixed budgets")
     if not any(math.isfinite(g["diversity"]) for g in d["groups"].values()):
         plt.close(fig)
         sec.missing = "no schedule has two or more bodies among the top 5 % yet."

@@ -13,117 +13,14 @@ import math
 from contextlib import contextmanager
 from dataclasses import dataclass
 
-import adacontrol as ac
 import learncurve as lc
-import morph_evolve as me
-from codesign import __version__
-from codesign.config import ConfigError, RunConfig, parse_schedule
+from codesign._version import __version__
+from codesign.components import build_population, build_schedule, preflight
+from codesign.config import ConfigError, RunConfig
 from codesign.curvetrainer import StoredTrainer
-from codesign.store import RunStore, StoreError
-from codesign.workers import WorkerError, executor
-
-
-def make_schedule(cfg: RunConfig):
-    """The adacontrol schedule a config names."""
-    spec = parse_schedule(cfg.schedule)
-    common = {
-        "survivor_rule": cfg.survivor_rule,
-        "c_star": cfg.c_star,
-        "mi_rule": cfg.mi_rule,
-        "mi_fit": cfg.mi_estimator(),
-    }
-    if spec.kind == "adacontrol":
-        return ac.AdaControl(L=cfg.L, U=cfg.U, I=cfg.I, r_thr=cfg.r_thr, **common)
-    if spec.kind == "fixed":
-        return ac.FixedSchedule(int(spec.value), **common)
-    return ac.FitControl(
-        spec.value,
-        increment=cfg.fit_increment,
-        min_budget=cfg.fit_min,
-        max_budget=cfg.fit_max,
-        **common,
-    )
-
-
-def make_population(cfg: RunConfig, store: RunStore | None = None):
-    """The design search a config names: the GA, MorphVAE or LASeR (all ask / select /
-    commit). LASeR's chat calls are recorded in (and replayed from) ``store``."""
-    if cfg.search == "morphvae":
-        import morph_vae as mv
-
-        return mv.MorphVAESearch(vae_config(cfg), seed=cfg.seed)
-    ga = ga_config(cfg)
-    if cfg.search == "laser":
-        import morph_laser as ml
-        from codesign.llm import RecordedChat
-
-        if store is None:
-            raise ValueError("search laser needs the run store (its chat transcript)")
-        holder: list = []
-        chat = RecordedChat(store, chat_client(cfg), lambda: holder[0].generation)
-        laser = ml.LaserConfig(cfg.task, task_text=laser_task_text(cfg.task))
-        search = ml.LaserSearch(ga, laser, chat, seed=cfg.seed)
-        holder.append(search)
-        return search
-    return me.Population(ga, seed=cfg.seed)
-
-
-def laser_task_text(task_id: str) -> str:
-    """LASeR's sentence on the task, from voxelgym's definition of it; empty (LASeR's own
-    published words) for the four tasks LASeR was published with, so their prompts stay."""
-    import morph_laser as ml
-    import voxelgym
-
-    if task_id in ml.prompts.TASKS:
-        return ""
-    spec = voxelgym.task(task_id)
-    return f"The task: {spec.summary}. {spec.description} "
-
-
-def chat_client(cfg: RunConfig):
-    """LASeR's chat client for a config (the key comes from the environment)."""
-    import morph_laser as ml
-
-    return ml.ChatClient(cfg.llm_url, cfg.llm_model)
-
-
-def check_model(cfg: RunConfig) -> None:
-    """One clear line (a ConfigError) when LASeR's endpoint does not answer."""
-    if cfg.search != "laser":
-        return
-    import morph_laser as ml
-
-    try:
-        chat_client(cfg).check()
-    except ml.ChatError as exc:
-        raise ConfigError(str(exc)) from None
-
-
-def ga_config(cfg: RunConfig) -> me.GAConfig:
-    """The GA's settings of a config (morph-evolve validates them)."""
-    return me.GAConfig(
-        population_size=cfg.population,
-        max_evaluations=cfg.budget,
-        survival_start=cfg.survival_start,
-        min_survivors=cfg.min_survivors,
-    )
-
-
-def vae_config(cfg: RunConfig):
-    """MorphVAE's settings of a config (morph-vae validates them); None for other searches,
-    so that validating their configs does not import morph-vae (and torch with it)."""
-    if cfg.search != "morphvae":
-        return None
-    import morph_vae as mv
-
-    return mv.MorphVAEConfig(
-        population_size=cfg.population,
-        max_evaluations=cfg.budget,
-        tau=cfg.vae_tau,
-        explore_rate=cfg.vae_explore,
-        survival_start=cfg.survival_start,
-        min_survivors=cfg.min_survivors,
-    )
+from codesign.errors import StoreError, WorkerError
+from codesign.pool import executor
+from codesign.store import RunStore
 
 
 @contextmanager
@@ -153,7 +50,7 @@ class RunSummary:
 def start(folder, config: RunConfig, workers: int, reporter, pool=None) -> RunSummary:
     """Create a run folder and run it to the end (on ``pool``, a study's shared
     :class:`~codesign.pool.PoolClient`, if given; else on ``workers`` processes of its own)."""
-    check_model(config.validate())  # an unreachable chat model: one line, nothing written
+    preflight(config.validate())  # e.g. an unreachable chat model: one line, nothing written
     store = RunStore.create(folder, config, __version__)
     store.lock()
     return _execute(store, workers, reporter, resumed=False, pool=pool)
@@ -164,7 +61,7 @@ def resume(folder, workers: int, reporter, pool=None) -> RunSummary:
     store = RunStore.open(folder)
     if store.meta("finished") != "1":
         try:
-            check_model(store.config)
+            preflight(store.config)
         except ConfigError:
             store.close()
             raise
@@ -188,8 +85,8 @@ def _execute(store: RunStore, workers: int, reporter, resumed: bool, pool=None) 
     stored = store.generations()
     done_evals = max((g["evaluations"] for g in stored.values()), default=0)
     reporter.run_started(cfg, done_evals, resumed)
-    pop = make_population(cfg, store)
-    schedule = make_schedule(cfg)
+    pop = build_population(cfg, store)
+    schedule = build_schedule(cfg)
     gen, cumulative = 0, 0
     best: tuple[float, int | None] = (-math.inf, None)
     try:
@@ -314,4 +211,4 @@ def reevaluate(
         store.close()
 
 
-__all__ = ["RunSummary", "choose_bodies", "make_schedule", "reevaluate", "resume", "start"]
+__all__ = ["RunSummary", "choose_bodies", "reevaluate", "resume", "start"]

@@ -21,11 +21,15 @@ from pathlib import Path
 import numpy as np
 
 from codesign.config import RunConfig
+from codesign.errors import StoreError
+from ppo_lite.stats import STAT_NAMES
 
 FORMAT = "codesign-run/1"
 DB_NAME = "run.sqlite"
 CONTROLLERS = "controllers"
 LOCK_NAME = ".lock"
+
+PPO_STATS = STAT_NAMES  # ppo-lite's diagnostics, one REAL column each in ppo_stats
 
 SCHEMA = """
 CREATE TABLE meta(key TEXT PRIMARY KEY, value TEXT NOT NULL);
@@ -60,17 +64,14 @@ CREATE TABLE reevaluations(
     potential REAL, alpha REAL, status TEXT NOT NULL);
 CREATE TABLE ppo_stats(
     body_id INTEGER NOT NULL, kind TEXT NOT NULL, iteration INTEGER NOT NULL,
-    policy_loss REAL, value_loss REAL, entropy REAL, approx_kl REAL, clip_fraction REAL,
-    explained_variance REAL, PRIMARY KEY(body_id, kind, iteration));
+    {ppo_stat_columns}, PRIMARY KEY(body_id, kind, iteration));
 CREATE TABLE llm_calls(
     call INTEGER PRIMARY KEY, generation INTEGER NOT NULL, messages TEXT NOT NULL,
     params TEXT NOT NULL, answer TEXT, error TEXT);
-"""
+""".format(ppo_stat_columns=", ".join(f"{name} REAL" for name in PPO_STATS))
 # Tables added after FORMAT was first written: a folder without them is opened and they are
 # created (additive, nothing else changes).
 ADDED_TABLES = ("llm_calls", "ppo_stats")  # created when an older run folder is opened
-PPO_STATS = ("policy_loss", "value_loss", "entropy", "approx_kl", "clip_fraction",
-             "explained_variance")  # fmt: skip
 
 
 def _columns(conn: sqlite3.Connection) -> dict[str, list[str]]:
@@ -86,10 +87,6 @@ def _expected_columns() -> dict[str, list[str]]:
     cols = _columns(conn)
     conn.close()
     return cols
-
-
-class StoreError(RuntimeError):
-    """The run folder is missing, corrupt, foreign or inconsistent (the message says which)."""
 
 
 def _real(x: float | None) -> float | None:

@@ -22,11 +22,11 @@ from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass
 from pathlib import Path
 
-from codesign import __version__
 from codesign import plan as plans
+from codesign._version import __version__
 from codesign.config import RunConfig
+from codesign.errors import WorkerError
 from codesign.store import DB_NAME, RunStore, StoreError, folder_lock
-from codesign.workers import WorkerError
 
 FORMAT = "codesign-study/1"
 PLAN_FILE = "plan.toml"

@@ -2,8 +2,8 @@
 
 A study's estimate of core-hours needs the seconds one core spends on one PPO iteration of
 one body and on one evaluation episode. Both are measured in a spawned single-threaded
-process, as a worker runs (which also compiles the engine there once, so the study's workers
-start from numba's cache), on four random bodies, and stored in
+process, on four random bodies trained by the workers' own segment code (which also compiles
+the engine there once, so the study's workers start from numba's cache), and stored in
 ``$XDG_CACHE_HOME/codesign/throughput.json`` (default ``~/.cache``) with the date.
 """
 
@@ -43,43 +43,48 @@ class Throughput:
         evals_per_iteration = 1.0 / eval_interval + 1.0 / checkpoint_every
         return self.iteration_seconds + self.evaluation_seconds * evals_per_iteration
 
+    def core_seconds(self, cfg, body_iterations: float) -> float:
+        """The one estimate of work's cost: core-seconds that ``body_iterations`` of a run
+        with settings ``cfg`` (a RunConfig) take on this machine."""
+        return body_iterations * self.body_iteration_seconds(
+            cfg.eval_interval, cfg.checkpoint_every
+        )
+
 
 def _measure(task: str) -> dict:
-    """In a worker process: time PPO iterations and evaluation episodes of random bodies."""
+    """In a worker process: one training segment of random bodies through
+    :func:`~codesign.training.run_segment`, exactly as a worker trains them, timed from its
+    progress reports (the first iteration, which compiles or loads the engine, is left out;
+    the time after the last iteration is the evaluation episode)."""
     import numba
     import numpy as np
     import torch
 
     import morph_evolve as me
-    import ppo_lite as pl
-    import voxelgym
-    from codesign.training import evaluation_episode
+    from codesign.training import SegmentJob, member_seed, run_segment
 
     numba.set_num_threads(1)
     torch.set_num_threads(1)
     rng = np.random.default_rng(0)
     bodies = [me.sample_body((5, 5), rng) for _ in range(MEASURE_BODIES)]
-    cfg = pl.PPOConfig(eval_interval=10**9, action_shift=True)
-    pad = voxelgym.max_dims(task)
-
-    def build():
-        env = voxelgym.VoxelVectorEnv(
-            [b for b in bodies for _ in range(cfg.num_envs)], task, action_shift=True, pad_to=pad
-        )
-        eval_env = voxelgym.VoxelVectorEnv(bodies, task, action_shift=True, pad_to=pad)
-        return pl.PopulationTrainer(env, eval_env, len(bodies), cfg), eval_env
-
-    trainer, eval_env = build()
-    trainer.train(1)  # compiles (or loads from numba's cache) outside the timing
-    evaluation_episode(trainer, eval_env)
-    t0 = time.perf_counter()
-    trainer.train(MEASURE_ITERATIONS)
-    t1 = time.perf_counter()
-    evaluation_episode(trainer, eval_env)
-    t2 = time.perf_counter()
+    job = SegmentJob(
+        task=task,
+        ids=list(range(len(bodies))),
+        bodies=bodies,
+        seeds=[member_seed(0, "run", k) for k in range(len(bodies))],
+        keys=[f"measure-{k}" for k in range(len(bodies))],
+        states=[None] * len(bodies),
+        start=-1,
+        target=MEASURE_ITERATIONS,  # iterations 0..target: the first one warms up
+        ppo={"eval_interval": 10**9},  # no curve point after the first iteration
+    )
+    done_at: dict[int, float] = {}
+    run_segment(job, lambda done: done_at.__setitem__(done, time.perf_counter()))
+    finished = time.perf_counter()
+    last = job.iterations
     return {
-        "iteration_seconds": (t1 - t0) / (MEASURE_ITERATIONS * len(bodies)),
-        "evaluation_seconds": (t2 - t1) / len(bodies),
+        "iteration_seconds": (done_at[last] - done_at[1]) / ((last - 1) * len(bodies)),
+        "evaluation_seconds": (finished - done_at[last]) / len(bodies),
     }
 
 

@@ -1,31 +1,38 @@
-"""Where segments run: in this process (``workers=1``) or in N spawned worker processes.
+"""Where segments run: the :class:`Executor` interface, this process, and the worker process.
 
 A training segment of the population is split into one shard per worker (one batched
 trainer each, padded to the task's largest body so that the split never changes a result).
+Shards run in this process (:class:`LocalExecutor`, ``workers=1``) or in spawned worker
+processes, whose main loop is :func:`worker_main`; the one engine that spawns and drives
+them is :class:`codesign.pool.LocalPool`, used by a run's own workers and by a study alike.
 Workers are single-threaded (torch and numba), report after every PPO iteration, and exit
 when the parent goes away (even after SIGKILL: their pipe closes).
 """
 
 from __future__ import annotations
 
-import multiprocessing as mp
 import os
 import traceback
 from collections.abc import Callable, Sequence
 from contextlib import contextmanager
-from multiprocessing.connection import Connection, wait
+from multiprocessing.connection import Connection
+from typing import Protocol
 
+from codesign.errors import WorkerError
 from codesign.training import SegmentJob, run_segment
 
 Progress = Callable[[int, int], None]  # (job index, iterations done)
 
+__all__ = ["Executor", "LocalExecutor", "Progress", "WorkerError", "worker_main"]
 
-class WorkerError(RuntimeError):
-    """A worker failed: the message is one line, ``details`` the worker's traceback."""
 
-    def __init__(self, message: str, details: str = "") -> None:
-        super().__init__(message)
-        self.details = details
+class Executor(Protocol):
+    """What a run's trainer needs: run shards (in any order, anywhere) and return their
+    results in job order; ``workers`` is how many shards it runs at once."""
+
+    workers: int
+
+    def run(self, jobs: Sequence[SegmentJob], progress: Progress | None = None) -> list: ...
 
 
 # Thread pools a worker must not start: numba, OpenMP (torch, libgomp) and BLAS each default to
@@ -59,12 +66,18 @@ def _thread_counts() -> dict[str, int]:
     return {"numba": numba.get_num_threads(), "torch": torch.get_num_threads()}
 
 
-def _worker_main(conn: Connection) -> None:
+def worker_main(conn: Connection) -> None:
+    """A worker process: say its thread counts, then run ``(index, job)`` shards from the
+    pipe, reporting progress, until it reads None or the parent is gone."""
     import numba
     import torch
 
     numba.set_num_threads(1)  # in case the environment did not reach numba's import
     torch.set_num_threads(1)
+    try:
+        conn.send(("threads", -1, _thread_counts()))
+    except (BrokenPipeError, OSError):
+        return
     while True:
         try:
             msg = conn.recv()
@@ -72,9 +85,6 @@ def _worker_main(conn: Connection) -> None:
             return
         if msg is None:
             return
-        if msg == "threads":  # diagnostics: the thread pools this worker runs
-            conn.send(("threads", -1, _thread_counts()))
-            continue
         index, job = msg
         try:
             result = run_segment(job, lambda n, i=index: conn.send(("progress", i, n)))
@@ -130,64 +140,3 @@ class LocalExecutor:
 
     def __exit__(self, *exc) -> None:
         self.close()
-
-
-class ProcessExecutor(LocalExecutor):
-    """N spawned worker processes, each with its own pipe."""
-
-    def __init__(self, workers: int) -> None:
-        ctx = mp.get_context("spawn")
-        self.workers = int(workers)
-        self.conns: list[Connection] = []
-        self.procs = []
-        with one_thread_environment():
-            for _ in range(self.workers):
-                parent, child = ctx.Pipe()
-                p = ctx.Process(target=_worker_main, args=(child,), daemon=True)
-                p.start()
-                child.close()
-                self.conns.append(parent)
-                self.procs.append(p)
-
-    def run(self, jobs: Sequence[SegmentJob], progress: Progress | None = None) -> list:
-        results: list = [None] * len(jobs)
-        pending = list(range(len(jobs)))
-        idle = list(self.conns)
-        busy: dict[Connection, int] = {}
-        while pending or busy:
-            while pending and idle:
-                conn = idle.pop(0)
-                i = pending.pop(0)
-                conn.send((i, jobs[i]))
-                busy[conn] = i
-            for conn in wait(list(busy)):
-                try:
-                    kind, i, payload = conn.recv()
-                except EOFError:
-                    raise WorkerError("a worker process died (killed or out of memory)") from None
-                if kind == "progress":
-                    if progress is not None:
-                        progress(i, payload)
-                elif kind == "done":
-                    results[i] = payload
-                    del busy[conn]
-                    idle.append(conn)
-                else:
-                    raise WorkerError(f"a worker failed: {payload[0]}", payload[1])
-        return results
-
-    def thread_counts(self) -> list[dict[str, int]]:
-        """numba and torch thread counts of each worker (all 1 by design)."""
-        counts = []
-        for conn in self.conns:
-            conn.send("threads")
-            counts.append(conn.recv()[2])
-        return counts
-
-    def close(self) -> None:
-        stop_workers(self.conns, self.procs)
-
-
-def executor(workers: int) -> LocalExecutor:
-    """In-process for one worker, spawned processes otherwise."""
-    return LocalExecutor() if workers <= 1 else ProcessExecutor(workers)

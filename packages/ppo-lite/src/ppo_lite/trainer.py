@@ -18,26 +18,14 @@ from pathlib import Path
 import numpy as np
 import torch
 
+from ppo_lite import checkpoint
+from ppo_lite.advantages import gae
 from ppo_lite.config import PPOConfig
 from ppo_lite.episode import evaluation_episode
-from ppo_lite.gae import gae
 from ppo_lite.running import RunningMeanStdBatch
+from ppo_lite.stats import STAT_NAMES
 
 LOG_SQRT_2PI = 0.5 * math.log(2 * math.pi)
-CHECKPOINT_FORMAT = "ppo-lite/1"
-STAT_NAMES = (
-    "policy_loss",
-    "value_loss",
-    "entropy",
-    "approx_kl",
-    "clip_fraction",
-    "explained_variance",
-)
-"""Training diagnostics of an iteration (:attr:`PopulationTrainer.stats`): the first five are
-means over the iteration's minibatch updates (``approx_kl`` is the estimator
-``mean((r - 1) - log r)`` of the minibatch before its update, ``clip_fraction`` the share of
-samples with ``|r - 1| > clip``); ``explained_variance`` is ``1 - Var(R - V) / Var(R)`` of the
-rollout's returns R and value predictions V (NaN when Var(R) = 0)."""
 
 
 def ppo_terms(logp, old_logp, adv, value, old_value, ret, clip: float, form="v1") -> dict:
@@ -102,12 +90,6 @@ def _minibatch_stats(terms: dict, entropy, c) -> np.ndarray:
     for i, t in enumerate(rows):
         out[i] = _row_mean(t.detach().double().numpy())
     return out
-
-
-def _with_defaults(saved: dict) -> dict:
-    """A stored config with the fields added since it was written at their defaults (which
-    reproduce the behaviour of the version that wrote it)."""
-    return {**PPOConfig().__dict__, **saved}
 
 
 def _dims(env, attr: str, space_attr: str, k: int, e: int) -> np.ndarray:
@@ -455,126 +437,27 @@ class PopulationTrainer:
         """Best evaluation return so far (v1's GA fitness); ``-inf`` before any evaluation."""
         return max((r for _, r in self.curves[k]), default=-math.inf)
 
+    # ------------------------------------------------------------------ checkpoints
     def state_dict(self) -> dict:
-        """Everything needed to continue: parameters, Adam state, normalisation statistics,
-        counters, curves and RNG states. The envs are not included: after loading, training
-        continues from freshly reset envs (the restart rule)."""
-        return {
-            "format": CHECKPOINT_FORMAT,
-            "config": self.config.__dict__.copy(),
-            "keys": list(self.keys),
-            "obs_dims": self.obs_dims.tolist(),
-            "action_dims": self.action_dims.tolist(),
-            "params": {n: p.detach().clone() for n, p in self.params.items()},
-            "adam_m": {n: t.clone() for n, t in self.adam_m.items()},
-            "adam_v": {n: t.clone() for n, t in self.adam_v.items()},
-            "adam_step": self.adam_step.copy(),
-            "obs_rms": [r.state_dict() for r in self.obs_rms],
-            "ret_rms": [r.state_dict() for r in self.ret_rms],
-            "returns": self.returns.copy(),
-            "iteration": self.iteration.copy(),
-            "episodes": self.episodes.copy(),
-            "curves": [list(c) for c in self.curves],
-            "generators": [g.get_state() for g in self.gens],
-        }
+        """Everything needed to continue: every member's state (:mod:`ppo_lite.checkpoint`:
+        parameters, Adam state, normalisation statistics, counters, curves and RNG states).
+        The envs are not included: after loading, training continues from freshly reset envs
+        (the restart rule)."""
+        return checkpoint.population_state(self)
 
     def load_state_dict(self, state: dict) -> None:
         """Restore :meth:`state_dict` output; raises ValueError for another body or config."""
-        if not isinstance(state, dict) or state.get("format") != CHECKPOINT_FORMAT:
-            raise ValueError("not a ppo-lite checkpoint (missing or unknown 'format')")
-        if state["keys"] != self.keys:
-            raise ValueError(f"checkpoint is for controllers {state['keys']}, not {self.keys}")
-        if (
-            state["obs_dims"] != self.obs_dims.tolist()
-            or state["action_dims"] != self.action_dims.tolist()
-        ):
-            raise ValueError("checkpoint observation/action sizes do not match these envs")
-        if _with_defaults(state["config"]) != self.config.__dict__:
-            raise ValueError("checkpoint was written with a different PPOConfig")
-        with torch.no_grad():
-            for n, p in self.params.items():
-                p.copy_(state["params"][n])
-        self.adam_m = {n: t.clone() for n, t in state["adam_m"].items()}
-        self.adam_v = {n: t.clone() for n, t in state["adam_v"].items()}
-        self.adam_step = np.array(state["adam_step"], dtype=np.int64)
-        for r, s in zip(self.obs_rms, state["obs_rms"], strict=True):
-            r.load_state_dict(s)
-        for r, s in zip(self.ret_rms, state["ret_rms"], strict=True):
-            r.load_state_dict(s)
-        self.returns = np.zeros_like(self.returns)  # envs restart: no episode in progress
-        self.iteration = np.array(state["iteration"], dtype=np.int64)
-        self.episodes = np.array(state["episodes"], dtype=np.int64)
-        self.curves = [[(int(i), float(r)) for i, r in c] for c in state["curves"]]
-        for g, s in zip(self.gens, state["generators"], strict=True):
-            g.set_state(s)
-        self.restart()
+        checkpoint.load_population(self, state)
 
     def member_state(self, k: int) -> dict:
         """Controller ``k`` alone: its unpadded parameters and Adam moments, step counts,
         normalisation statistics, curve and RNG state, to move it into another population."""
-        d, a = int(self.obs_dims[k]), int(self.action_dims[k])
-
-        def cut(name: str, t: torch.Tensor) -> torch.Tensor:
-            t = t[k].detach().clone()
-            if name in ("a1", "c1"):
-                t = t[:d]
-            if name in ("am", "abm", "logstd"):
-                t = t[..., :a]
-            return t
-
-        return {
-            "format": CHECKPOINT_FORMAT + "/member",
-            "key": self.keys[k],
-            "obs_dim": d,
-            "action_dim": a,
-            "config": self.config.__dict__.copy(),
-            "params": {n: cut(n, p) for n, p in self.params.items()},
-            "adam_m": {n: cut(n, t) for n, t in self.adam_m.items()},
-            "adam_v": {n: cut(n, t) for n, t in self.adam_v.items()},
-            "adam_step": int(self.adam_step[k]),
-            "obs_rms": self.obs_rms[k].state_dict(),
-            "ret_rms": self.ret_rms[k].state_dict(),
-            "iteration": int(self.iteration[k]),
-            "episodes": int(self.episodes[k]),
-            "curve": list(self.curves[k]),
-            "generator": self.gens[k].get_state(),
-        }
+        return checkpoint.member_state(self, k)
 
     def load_member(self, k: int, state: dict) -> None:
         """Put a :meth:`member_state` into slot ``k`` (same key, sizes and config); call
         :meth:`restart` once all slots are filled, so that every env starts a fresh episode."""
-        if not isinstance(state, dict) or state.get("format") != CHECKPOINT_FORMAT + "/member":
-            raise ValueError("not a ppo-lite member state")
-        if state["key"] != self.keys[k]:
-            raise ValueError(f"member state is for {state['key']!r}, slot {k} is {self.keys[k]!r}")
-        if (state["obs_dim"], state["action_dim"]) != (self.obs_dims[k], self.action_dims[k]):
-            raise ValueError("member state sizes do not match this slot's env")
-        if _with_defaults(state["config"]) != self.config.__dict__:
-            raise ValueError("member state was written with a different PPOConfig")
-        d, a = state["obs_dim"], state["action_dim"]
-
-        def put(name: str, dst: torch.Tensor, src: torch.Tensor) -> None:
-            view = dst[k]
-            if name in ("a1", "c1"):
-                view = view[:d]
-            if name in ("am", "abm", "logstd"):
-                view = view[..., :a]
-            view.copy_(src)
-
-        with torch.no_grad():
-            for n, p in self.params.items():
-                put(n, p, state["params"][n])
-            for n in self.params:
-                put(n, self.adam_m[n], state["adam_m"][n])
-                put(n, self.adam_v[n], state["adam_v"][n])
-        self.adam_step[k] = state["adam_step"]
-        self.obs_rms[k].load_state_dict(state["obs_rms"])
-        self.ret_rms[k].load_state_dict(state["ret_rms"])
-        self.iteration[k] = state["iteration"]
-        self.episodes[k] = state["episodes"]
-        self.curves[k] = [(int(i), float(r)) for i, r in state["curve"]]
-        self.gens[k].set_state(state["generator"])
-        self.returns[k] = 0.0
+        checkpoint.load_member(self, k, state)
 
     def save(self, path: str | Path) -> None:
         """Write a checkpoint file (atomic: a temporary file renamed into place)."""

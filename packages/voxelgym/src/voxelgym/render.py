@@ -12,15 +12,9 @@ import numpy as np
 from PIL import Image, ImageDraw
 
 import voxelsim as vs
+from voxelsim.constants import MATERIAL_COLORS
 
-# EvoGym-like material colours: empty, rigid, soft, H-actuator, V-actuator, fixed
-COLORS = {
-    1: (38, 38, 38),
-    2: (189, 189, 189),
-    3: (254, 158, 68),
-    4: (134, 183, 232),
-    5: (90, 75, 65),
-}
+COLORS = MATERIAL_COLORS  # voxelsim's colour of each material (the one table of them)
 # Objects that are neither the robot nor fixed terrain (a package, a beam, blocks) each get
 # one colour of this cycle, by their order in the world, so that they can be told apart.
 OBJECT_COLORS = ((112, 173, 71), (165, 105, 189), (72, 160, 170), (214, 96, 77), (225, 190, 60))

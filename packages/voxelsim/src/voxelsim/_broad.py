@@ -364,12 +364,3 @@ def listed_pairs(boxes, buf, n, pairs, pair_count, cert, bound, lo, hi, open_cor
                 count += pair_count[k]
         k0 = k1
     return n, count, -1
-
-
-# ---------------------------------------------------------------- dynamics (physics §3)
-
-
-# Columns of State.stage, the RK4 scratch of a point (one row per point keeps a point's stage
-# state in one place: one base pointer and stride for every access, ~10 % faster than five
-# (P, 2) arrays): stage position, stage velocity, force, increments of x and v.
-_XS, _VS, _F, _IX, _IV = 0, 2, 4, 6, 8

@@ -67,8 +67,8 @@ def inside(px, py, tlx, tly, trx, try_, blx, bly, brx, bry):
     """Point-in-cell test of physics §5.3 (two triangles, boundaries inside).
 
     ``c = cross(BR, TL) == 0`` passes the first triangle test whatever ``a`` and ``b`` are (an
-    EvoGym quirk kept on purpose), so it is decided first. (A bounding-box rejection before
-    the cross products measured within noise in the 3 % audit and was removed.)
+    EvoGym quirk kept on purpose), so it is decided first. There is no bounding-box rejection
+    before the cross products: it does not pay (docs/benchmarks.md).
     """
     c = quirk_c(px, py, tlx, tly, brx, bry)
     if c == 0.0:

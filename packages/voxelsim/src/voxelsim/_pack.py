@@ -25,9 +25,10 @@ NARROW_BUFFER = 512  # pairs collected before the narrow phase runs (it flushes 
 # so two worlds are cheaper stepped alone.
 LANES_MIN = 3
 # A lane group's projection runs in its lanes when the group's buffer fits the L1 data cache
-# (48 kB here; Walker, Carrier and Pusher groups take 19-37 kB: 1.02-1.08x); larger ones
-# (BridgeWalker, 130 kB) project world by world, which measured 3 % faster there (the lane
-# buffer's rows come from L2).
+# (48 kB here; Walker, Carrier and Pusher groups take 19-37 kB); larger ones (BridgeWalker,
+# 130 kB, whose lane buffer's rows come from L2) project world by world. That split does not
+# pay on BridgeWalker's own benchmark; why it stays is in the voxelsim README ("Exact
+# shortcuts") and docs/benchmarks.md.
 LANE_PROJECT_BYTES = 40 * 1024
 # Phases of an env step timed by profiling builds (voxelsim._jit.PROFILE), in State.prof order.
 PHASES = (

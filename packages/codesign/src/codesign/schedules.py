@@ -1,0 +1,242 @@
+"""Schedule kinds: one entry per control-learning schedule, and the only place that knows them.
+
+A schedule is written ``<kind>`` or ``<kind>:<value>`` (``adacontrol``, ``fixed:500``,
+``fitcontrol:0.1``). Its :class:`ScheduleKind` entry parses the value, builds the
+:mod:`adacontrol` schedule, states the least and most iterations it trains a body to (the
+work a run costs), names its own run settings (the CLI options and validation come from
+them) and its label in reports. Adding a schedule is one :func:`register_schedule` call.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from collections.abc import Callable, Mapping
+from dataclasses import dataclass, field
+from typing import Any
+
+from codesign.errors import ConfigError
+
+# A run's settings (a codesign.config.RunConfig): typed loosely here because config reads
+# this table, not the other way round.
+Settings = Any
+
+
+@dataclass(frozen=True)
+class Setting:
+    """A run setting that belongs to one schedule or search, and its CLI option."""
+
+    field: str
+    """The :class:`~codesign.config.RunConfig` field it sets."""
+    flag: str
+    """The option of ``codesign run`` (``--L``)."""
+    help: str
+    choices: tuple[str, ...] = ()
+    """The values it may take, when they are a fixed list."""
+
+
+@dataclass(frozen=True)
+class ScheduleKind:
+    """One kind of schedule: how it is written, built, bounded and labelled."""
+
+    name: str
+    """The word before the colon (``fixed``)."""
+    syntax: str
+    """How a user writes it (``fixed:<C>``), shown in help and errors."""
+    summary: str
+    parse: Callable[[str, str], float | None]
+    """``(schedule text, argument after the colon) -> value``; ConfigError when bad."""
+    build: Callable[[Settings, float | None, dict], Any]
+    """``(run settings, value, common keyword arguments) -> adacontrol schedule``."""
+    training_range: Callable[[Settings, float | None], tuple[int, int]]
+    """The least and most iterations a body is trained to (the work estimate's bounds)."""
+    settings: tuple[Setting, ...] = ()
+    qualifiers: Callable[[Settings], list[str]] = field(default=lambda cfg: [])
+    """Words added to the schedule in report labels when its settings are not the defaults
+    (``adacontrol mi=robust r_thr=1.04``); the estimator's ``fit=gd`` is added for all."""
+    renames: Mapping[str, str] = field(default_factory=dict)
+    """adacontrol's parameter names -> the run settings they come from (for error lines)."""
+
+    @property
+    def setting_fields(self) -> tuple[str, ...]:
+        return tuple(s.field for s in self.settings)
+
+
+@dataclass(frozen=True)
+class ScheduleSpec:
+    """A parsed schedule string: its kind's entry and the value after the colon."""
+
+    kind: str
+    value: float | None = None
+
+    @property
+    def entry(self) -> ScheduleKind:
+        return SCHEDULES[self.kind]
+
+
+SCHEDULES: dict[str, ScheduleKind] = {}
+
+
+def register_schedule(kind: ScheduleKind) -> ScheduleKind:
+    """Add (or replace) a schedule kind; the CLI, validation, studies and reports see it."""
+    if not kind.name.isidentifier():
+        raise ValueError(f"schedule kind {kind.name!r} must be a plain word")
+    SCHEDULES[kind.name] = kind
+    return kind
+
+
+def syntaxes() -> str:
+    """``adacontrol, fixed:<C> or fitcontrol:<delta>``: every registered way to write one."""
+    forms = [kind.syntax for kind in SCHEDULES.values()]
+    return forms[0] if len(forms) == 1 else f"{', '.join(forms[:-1])} or {forms[-1]}"
+
+
+def parse_schedule(text: str) -> ScheduleSpec:
+    """The one parser of the schedule string: its kind and value, or a ConfigError naming
+    what is wrong."""
+    name, _, argument = text.partition(":")
+    if name not in SCHEDULES:
+        raise ConfigError(f"unknown schedule {text!r}; use {syntaxes()}")
+    return ScheduleSpec(name, SCHEDULES[name].parse(text, argument))
+
+
+def _default(cfg: Settings, name: str) -> Any:
+    return {f.name: f.default for f in dataclasses.fields(cfg)}[name]
+
+
+def common_arguments(cfg: Settings) -> dict:
+    """What every adacontrol schedule takes: survivor rule, C*, MI rule and estimator."""
+    return {
+        "survivor_rule": cfg.survivor_rule,
+        "c_star": cfg.c_star,
+        "mi_rule": cfg.mi_rule,
+        "mi_fit": cfg.mi_estimator(),
+    }
+
+
+# adacontrol's and learncurve's parameter names -> the run settings (common to all kinds)
+COMMON_RENAMES = {
+    "steps": "mi_gd_steps",
+    "learning_rate": "mi_gd_learning_rate",
+    "init_scale": "mi_gd_init_scale",
+}
+
+
+def training_range(cfg: Settings) -> tuple[int, int]:
+    """The least and most iterations the run's schedule trains a body to."""
+    spec = parse_schedule(cfg.schedule)
+    return spec.entry.training_range(cfg, spec.value)
+
+
+def label(cfg: Settings) -> str:
+    """The schedule as reports name it: its string, then the words that set it apart."""
+    entry = parse_schedule(cfg.schedule).entry
+    words = entry.qualifiers(cfg)
+    if cfg.mi_fit != _default(cfg, "mi_fit"):
+        words.append(f"fit={cfg.mi_fit}")
+    return " ".join([cfg.schedule, *words])
+
+
+# ---------------------------------------------------------------------------- built-in kinds
+def _no_argument(text: str, argument: str) -> None:
+    if argument:
+        raise ConfigError("schedule 'adacontrol' takes no argument (use --L/--U/...)")
+
+
+def _budget_argument(text: str, argument: str) -> int:
+    if not argument.isdigit() or int(argument) < 1:
+        raise ConfigError(f"schedule {text!r}: use fixed:<C> with C >= 1")
+    return int(argument)
+
+
+def _delta_argument(text: str, argument: str) -> float:
+    try:
+        delta = float(argument)
+    except ValueError:
+        raise ConfigError(f"schedule {text!r}: use fitcontrol:<delta> with delta >= 0") from None
+    if not delta >= 0:
+        raise ConfigError(f"schedule {text!r}: delta must be >= 0")
+    return delta
+
+
+def _adacontrol(cfg: Settings, value: None, common: dict):
+    import adacontrol as ac
+
+    return ac.AdaControl(L=cfg.L, U=cfg.U, I=cfg.I, r_thr=cfg.r_thr, **common)
+
+
+def _adacontrol_words(cfg: Settings) -> list[str]:
+    words = []
+    if cfg.mi_rule != _default(cfg, "mi_rule"):
+        words.append(f"mi={cfg.mi_rule}")
+    if cfg.r_thr != _default(cfg, "r_thr"):
+        words.append(f"r_thr={cfg.r_thr:g}")
+    return words
+
+
+def _fixed(cfg: Settings, value: float, common: dict):
+    import adacontrol as ac
+
+    return ac.FixedSchedule(int(value), **common)
+
+
+def _fitcontrol(cfg: Settings, value: float, common: dict):
+    import adacontrol as ac
+
+    return ac.FitControl(
+        value,
+        increment=cfg.fit_increment,
+        min_budget=cfg.fit_min,
+        max_budget=cfg.fit_max,
+        **common,
+    )
+
+
+register_schedule(
+    ScheduleKind(
+        name="adacontrol",
+        syntax="adacontrol",
+        summary="the paper's method: train to L, then by I while the survivors' MI ratio "
+        "exceeds r_thr, up to U",
+        parse=_no_argument,
+        build=_adacontrol,
+        training_range=lambda cfg, value: (cfg.L, cfg.U),
+        settings=(
+            Setting("L", "--L", "AdaControl: lower training budget."),
+            Setting("U", "--U", "AdaControl: upper training budget."),
+            Setting("I", "--I", "AdaControl: iterations per pseudo step."),
+            Setting("r_thr", "--r-thr", "AdaControl: MI-ratio threshold."),
+        ),
+        qualifiers=_adacontrol_words,
+    )
+)
+register_schedule(
+    ScheduleKind(
+        name="fixed",
+        syntax="fixed:<C>",
+        summary="every body trains C iterations",
+        parse=_budget_argument,
+        build=_fixed,
+        training_range=lambda cfg, value: (int(value), int(value)),
+    )
+)
+register_schedule(
+    ScheduleKind(
+        name="fitcontrol",
+        syntax="fitcontrol:<delta>",
+        summary="each body trains by fit_increment while its fitness still rises by more "
+        "than delta (Le Goff et al. 2024)",
+        parse=_delta_argument,
+        build=_fitcontrol,
+        training_range=lambda cfg, value: (cfg.fit_min, cfg.fit_max),
+        settings=(
+            Setting("fit_increment", "--fit-increment", "FitControl: iterations per increment."),
+            Setting("fit_min", "--fit-min", "FitControl: first budget."),
+            Setting("fit_max", "--fit-max", "FitControl: largest budget."),
+        ),
+        renames={
+            "increment": "fit_increment",
+            "min_budget": "fit_min",
+            "max_budget": "fit_max",
+        },
+    )
+)
