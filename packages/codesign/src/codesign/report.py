@@ -17,6 +17,7 @@ from pathlib import Path
 
 import numpy as np
 
+from adacontrol import mi as ac_mi
 from codesign import analysis as an
 from codesign.store import StoreError
 
@@ -112,6 +113,25 @@ def _table(header: Sequence[str], rows: Sequence[Sequence]) -> str:
     return "\n".join(lines)
 
 
+def _missing(sec: Section, fig, why: str, body: str = "") -> Section:
+    """The frame's end when a section has no data: its figure closed, the reason shown."""
+    if fig is not None:
+        _plt().close(fig)
+    sec.missing, sec.body = why, body
+    return sec
+
+
+def _done(sec: Section, fig, out: Place, name: str, header, rows, legend=None,
+          entries: int | None = None) -> Section:  # fmt: skip
+    """The frame's end every figure section shares: the legend (on ``legend``'s axes), the
+    PNG saved under ``name`` and the table of ``rows`` under ``header``."""
+    if legend is not None:
+        _legend(legend, len(rows) if entries is None else entries)
+    sec.image = _save(fig, out, name)
+    sec.body = _table(header, rows)
+    return sec
+
+
 # ---------------------------------------------------------------------------- sections
 def mi_vs_potential(runs, groups, colors, out) -> Section:
     sec = Section(
@@ -134,14 +154,19 @@ def mi_vs_potential(runs, groups, colors, out) -> Section:
                    label=f"{_label(key)}: rho={_fmt(rho)}")  # fmt: skip
         rows.append([_label(key), n, _fmt(rho), _fmt(p)])
     if not rows:
-        plt.close(fig)
-        sec.missing = "no run has re-evaluated bodies yet (run `codesign reevaluate RUN`)."
-        return sec
+        return _missing(
+            sec, fig, "no run has re-evaluated bodies yet (run `codesign reevaluate RUN`)."
+        )
     ax.set(xlabel="MI (alpha)", ylabel="true potential (strong-control return)")
-    _legend(ax, len(rows))
-    sec.image = _save(fig, out, "mi_vs_potential.png")
-    sec.body = _table(["schedule", "bodies", "Spearman rho", "p"], rows)
-    return sec
+    return _done(
+        sec,
+        fig,
+        out,
+        "mi_vs_potential.png",
+        ["schedule", "bodies", "Spearman rho", "p"],
+        rows,
+        legend=ax,
+    )
 
 
 def weak_vs_true(runs, groups, colors, out) -> Section:
@@ -166,15 +191,20 @@ def weak_vs_true(runs, groups, colors, out) -> Section:
         lo, hi = min(lo, wa[ok].min(), ta[ok].min()), max(hi, wa[ok].max(), ta[ok].max())
         rows.append([_label(key), int(ok.sum()), _fmt(float(np.mean(ta[ok] - wa[ok]))), _fmt(p)])
     if not rows:
-        plt.close(fig)
-        sec.missing = "no run has re-evaluated bodies yet (run `codesign reevaluate RUN`)."
-        return sec
+        return _missing(
+            sec, fig, "no run has re-evaluated bodies yet (run `codesign reevaluate RUN`)."
+        )
     ax.plot([lo, hi], [lo, hi], "k--", lw=1)
     ax.set(xlabel="fitness under the run's schedule", ylabel="true potential")
-    _legend(ax, len(rows))
-    sec.image = _save(fig, out, "weak_vs_true.png")
-    sec.body = _table(["schedule", "bodies", "mean(true - weak)", "p (paired t)"], rows)
-    return sec
+    return _done(
+        sec,
+        fig,
+        out,
+        "weak_vs_true.png",
+        ["schedule", "bodies", "mean(true - weak)", "p (paired t)"],
+        rows,
+        legend=ax,
+    )
 
 
 def survivor_ranking(runs, groups, colors, out) -> Section:
@@ -200,15 +230,18 @@ def survivor_ranking(runs, groups, colors, out) -> Section:
         rows.append([_label(key), len(gens), _fmt(float(np.mean(mean))),
                      _fmt(float(np.mean(ideal)))])  # fmt: skip
     if not rows:
-        plt.close(fig)
-        sec.missing = "no generation has a true potential for every member yet."
-        return sec
+        return _missing(sec, fig, "no generation has a true potential for every member yet.")
     ax.set(xlabel="generation", ylabel="mean survivor rank by true potential")
     _integer_x(ax)
-    _legend(ax, len(rows))
-    sec.image = _save(fig, out, "survivor_ranking.png")
-    sec.body = _table(["schedule", "generations", "mean survivor rank", "ideal"], rows)
-    return sec
+    return _done(
+        sec,
+        fig,
+        out,
+        "survivor_ranking.png",
+        ["schedule", "generations", "mean survivor rank", "ideal"],
+        rows,
+        legend=ax,
+    )
 
 
 def learning_curves(runs, groups, colors, out) -> Section:
@@ -243,9 +276,7 @@ def learning_curves(runs, groups, colors, out) -> Section:
                         **_points(len(grid)))  # fmt: skip
         ax.set(title=_label(key), xlabel="PPO iteration", ylabel="evaluation return")
         rows.append([_label(key), len(curves)])
-    sec.image = _save(fig, out, "learning_curves.png")
-    sec.body = _table(["schedule", "curves"], rows)
-    return sec
+    return _done(sec, fig, out, "learning_curves.png", ["schedule", "curves"], rows)
 
 
 def mi_generations(runs, groups, colors, out) -> Section:
@@ -276,11 +307,15 @@ def mi_generations(runs, groups, colors, out) -> Section:
     a1.set(xlabel="generation", ylabel="MI of evaluated bodies")
     a2.set(xlabel="generation", ylabel="MI of survivors")
     _integer_x(a1, a2)
-    _legend(a2, len(rows))
-    sec.image = _save(fig, out, "mi_generations.png")
-    sec.body = _table(["schedule", "generations", "mean MI (evaluated)", "mean MI (survivors)"],
-                      rows)  # fmt: skip
-    return sec
+    return _done(
+        sec,
+        fig,
+        out,
+        "mi_generations.png",
+        ["schedule", "generations", "mean MI (evaluated)", "mean MI (survivors)"],
+        rows,
+        legend=a2,
+    )
 
 
 def _steps(xs, ys, grid):
@@ -315,10 +350,15 @@ def best_curves(runs, groups, colors, out) -> Section:
         rows.append([_label(key), len(rs), _pm([b["best"][-1] for b in bs if b["best"]])])
     a1.set(xlabel="evaluations", ylabel=f"best {label}")
     a2.set(xlabel="cumulative PPO iterations", ylabel=f"best {label}", xscale="log")
-    _legend(a2, len(rows))
-    sec.image = _save(fig, out, "best_vs_compute.png")
-    sec.body = _table(["schedule", "seeds", f"final best {label} (mean ± std)"], rows)
-    return sec
+    return _done(
+        sec,
+        fig,
+        out,
+        "best_vs_compute.png",
+        ["schedule", "seeds", f"final best {label} (mean ± std)"],
+        rows,
+        legend=a2,
+    )
 
 
 PPO_PANELS = (
@@ -341,8 +381,9 @@ def training_diagnostics(runs, out, n_best: int = 5) -> Section:
         "value function, against PPO iteration (strong-control training when re-evaluated).",
     )
     if not chosen:
-        sec.missing = "no PPO diagnostics stored (runs made before codesign stored them)"
-        return sec
+        return _missing(
+            sec, None, "no PPO diagnostics stored (runs made before codesign stored them)"
+        )
     plt = _plt()
     fig, axes = plt.subplots(1, len(PPO_PANELS), figsize=(13, 3.2))
     cmap = plt.get_cmap("tab10")
@@ -357,12 +398,8 @@ def training_diagnostics(runs, out, n_best: int = 5) -> Section:
         last = stats[-1]
         rows.append([label, len(stats), _fmt(max(s["approx_kl"] for s in stats)),
                      *(_fmt(last[name]) for name, _ in PPO_PANELS)])  # fmt: skip
-    _legend(axes[-1], len(chosen))
-    sec.image = _save(fig, out, "ppo_diagnostics.png")
-    sec.body = _table(
-        ["body", "iterations", "max approx KL", *(f"last {t}" for _, t in PPO_PANELS)], rows
-    )
-    return sec
+    header = ["body", "iterations", "max approx KL", *(f"last {t}" for _, t in PPO_PANELS)]
+    return _done(sec, fig, out, "ppo_diagnostics.png", header, rows, legend=axes[-1])
 
 
 def diversity(runs, groups, colors, out) -> Section:
@@ -389,16 +426,16 @@ def diversity(runs, groups, colors, out) -> Section:
         k, c = np.polyfit(fx, fy, 1)
         xs = np.linspace(min(fx), max(fx), 20)
         ax.plot(xs, k * xs + c, "k--", lw=1, label="fit over fixed budgets")
+    header = ["schedule", "top bodies", "diversity", "iterations/evaluation"]
     if not any(math.isfinite(g["diversity"]) for g in d["groups"].values()):
-        plt.close(fig)
-        sec.missing = "no schedule has two or more bodies among the top 5 % yet."
-        sec.body = _table(["schedule", "top bodies", "diversity", "iterations/evaluation"], rows)
-        return sec
+        return _missing(
+            sec,
+            fig,
+            "no schedule has two or more bodies among the top 5 % yet.",
+            _table(header, rows),
+        )
     ax.set(xlabel="average PPO iterations per evaluation", ylabel="diversity (edit distance)")
-    _legend(ax, len(rows))
-    sec.image = _save(fig, out, "diversity.png")
-    sec.body = _table(["schedule", "top bodies", "diversity", "iterations/evaluation"], rows)
-    return sec
+    return _done(sec, fig, out, "diversity.png", header, rows, legend=ax)
 
 
 def cost_tables(runs, groups) -> Section:
@@ -464,11 +501,10 @@ def threshold_sweep(runs, groups, colors, out) -> Section:
     )
     sweep = an.threshold_sweep(runs)
     if not sweep:
-        sec.missing = "no AdaControl run for this task."
-        return sec
+        return _missing(sec, None, "no AdaControl run for this task.")
     plt = _plt()
     fig, ax = plt.subplots(figsize=(6, 4))
-    for rule, marker in (("paper", "o"), ("robust", "s")):
+    for rule, marker in zip(ac_mi.MI_RULES, "os^v", strict=False):
         pts = [d for d in sweep if d["mi_rule"] == rule]
         if not pts:
             continue
@@ -480,13 +516,16 @@ def threshold_sweep(runs, groups, colors, out) -> Section:
                         xytext=(3, 3), textcoords="offset points")  # fmt: skip
     ax.set(xlabel="PPO iterations in all (mean over seeds)", ylabel="diversity (edit distance)")
     ax.legend(fontsize=8)
-    sec.image = _save(fig, out, "threshold_sweep.png")
-    sec.body = _table(
+    rows = [[d["mi_rule"], f"{d['r_thr']:g}", _fmt(d["iterations"], 5), d["bodies"],
+             _fmt(d["diversity"])] for d in sweep]  # fmt: skip
+    return _done(
+        sec,
+        fig,
+        out,
+        "threshold_sweep.png",
         ["MI rule", "r_thr", "PPO iterations in all", "top bodies", "diversity"],
-        [[d["mi_rule"], f"{d['r_thr']:g}", _fmt(d["iterations"], 5), d["bodies"],
-          _fmt(d["diversity"])] for d in sweep],
-    )  # fmt: skip
-    return sec
+        rows,
+    )
 
 
 def cow(runs, groups, colors, out) -> Section:
@@ -514,17 +553,19 @@ def cow(runs, groups, colors, out) -> Section:
             cells.append(f"{_fmt(rho)} (n={n})")
         rows.append([_label(key), len(pts), *cells])
     if not rows:
-        plt.close(fig)
-        sec.missing = "no evaluation episodes stored."
-        return sec
+        return _missing(sec, fig, "no evaluation episodes stored.")
     axes[0].set(xlabel="cost of work", ylabel="MI (alpha)", xscale="log")
     axes[1].set(xlabel="empty voxels", ylabel="MI (alpha)")
     axes[2].set(xlabel="soft voxels", ylabel="MI (alpha)")
-    _legend(axes[2], len(rows))
-    sec.image = _save(fig, out, "mi_vs_cow.png")
-    sec.body = _table(["schedule", "bodies", "rho(MI, COW)", "rho(MI, empty)", "rho(MI, soft)"],
-                      rows)  # fmt: skip
-    return sec
+    return _done(
+        sec,
+        fig,
+        out,
+        "mi_vs_cow.png",
+        ["schedule", "bodies", "rho(MI, COW)", "rho(MI, empty)", "rho(MI, soft)"],
+        rows,
+        legend=axes[2],
+    )
 
 
 def expand_studies(folders: Sequence) -> list[Path]:
@@ -605,7 +646,8 @@ def build(folders: Sequence, out: str | Path, mi_rule: str = an.DEFAULT_MI_RULE)
         "",
         f"MI (alpha) statistics use the `{mi_rule}` MI rule of `adacontrol.mi` (fits and means"
         " as AdaControl's ratio takes them under that rule). AdaControl runs decide with their "
-        "own rule: `adacontrol` is the paper's, `adacontrol mi=robust` the robust one. "
+        "own rule: `adacontrol` is the paper's, `adacontrol mi=robust` the robust one, "
+        "`adacontrol mi=learners` this toolkit's (only curves that rose count). "
         "Iterations: a body trained to budget C runs PPO iterations 0..C (C + 1 updates); "
         "compute counts updates, budgets count C.",
     ]
