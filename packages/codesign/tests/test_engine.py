@@ -47,3 +47,25 @@ def test_doctor_reports_versions_caches_and_cores():
 
 def test_the_warm_up_steps_the_engine():
     assert engine.warm_up() > 0
+
+
+LISTEN_TO_ONE_KERNEL = """
+from numba.core import event
+from codesign import engine
+seen = []
+with event.install_listener("numba:compile", engine._kernel_listener(
+        lambda name, count: seen.append((name, count)))):
+    from voxelsim._geometry import seg_gap
+    seg_gap(0.0, 0.0, 1.0, 1.0, 0.0, 1.0, 0.0, 1.0)
+print(seen)
+"""
+
+
+def test_the_warm_up_progress_names_each_kernel_as_it_compiles(tmp_path):
+    """What the first run's display shows: each kernel's name as numba starts on it."""
+    env = dict(os.environ, NUMBA_CACHE_DIR=str(tmp_path))
+    out = subprocess.run(
+        [sys.executable, "-c", LISTEN_TO_ONE_KERNEL], env=env, capture_output=True, text=True
+    )
+    assert out.returncode == 0, out.stderr
+    assert out.stdout.strip() == "[('voxelsim._geometry.seg_gap', 1)]"

@@ -36,28 +36,30 @@ def _wide_console():
 
 def _prepare_engine(quiet: bool) -> None:
     """Compile the engine in this process before workers start, when numba has no cache yet
-    (a first run): one compilation instead of one per worker, with a spinner meanwhile."""
+    (a first run): one compilation instead of one per worker, with the kernel being compiled
+    on screen meanwhile."""
     from codesign import engine
 
     if engine.cached_kernels() > 0:
         return
-    text = "compiling the engine (first run only, about two minutes)"
+    text = "compiling the engine (first run only, a minute or two)"
     if quiet:
         engine.warm_up()
-    elif sys.stderr.isatty():
+        return
+    if sys.stderr.isatty():
         from rich.console import Console
 
-        with Console(stderr=True).status(text):
-            seconds = engine.warm_up()
-        click.echo(
-            f"engine compiled in {seconds:.0f} s (cached in {engine.cache_dir()})", err=True
-        )
+        with Console(stderr=True).status(text) as status:
+
+            def show(name: str, count: int) -> None:
+                of = f" of about {engine.COLD_KERNELS}" if count <= engine.COLD_KERNELS else ""
+                status.update(f"{text}: kernel {count}{of}, {name.rsplit('.', 1)[-1]}")
+
+            seconds = engine.warm_up(on_kernel=show)
     else:
         click.echo(f"{text}...", err=True)
         seconds = engine.warm_up()
-        click.echo(
-            f"engine compiled in {seconds:.0f} s (cached in {engine.cache_dir()})", err=True
-        )
+    click.echo(f"engine compiled in {seconds:.0f} s (cached in {engine.cache_dir()})", err=True)
 
 
 def _workers(value: int | None) -> int:

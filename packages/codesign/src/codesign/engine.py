@@ -30,9 +30,44 @@ def cached_kernels() -> int:
     return len(list(folder.glob("*.nbi"))) if folder.is_dir() else 0
 
 
-def warm_up(task: str = "Walker-v0") -> float:
-    """Step the engine as training and evaluation do (four worlds of one body, and one), so
-    that every kernel is compiled (or loaded from the cache); returns the seconds it took."""
+# How many of the engine's kernels (signatures) a cold warm-up compiles: 130 when counted by
+# benchmarks/first_run.py on 2026-12-21. Only the progress display's "of about" uses it.
+COLD_KERNELS = 130
+
+
+def _kernel_listener(on_kernel):
+    """A numba compile-event listener calling ``on_kernel(name, count)`` as each of the
+    engine's kernels (voxelsim's and voxelgym's, not numba's own helpers) starts compiling
+    (``count``: the engine's kernels started so far)."""
+    from numba.core import event
+
+    class KernelListener(event.Listener):
+        count = 0
+
+        def on_start(self, ev) -> None:
+            fn = getattr((ev.data or {}).get("dispatcher"), "py_func", None)
+            if fn is None or not fn.__module__.startswith(("voxelsim.", "voxelgym.")):
+                return
+            self.count += 1
+            on_kernel(f"{fn.__module__}.{fn.__qualname__}", self.count)
+
+        def on_end(self, ev) -> None:
+            pass
+
+    return KernelListener()
+
+
+def warm_up(task: str = "Walker-v0", on_kernel=None) -> float:
+    """Step the engine as training and evaluation do (four worlds of one body, and one, on one
+    numba thread as a worker runs), so that every kernel a worker uses is compiled (or loaded
+    from the cache); returns the seconds it took. ``on_kernel(name, count)`` is told each
+    kernel numba starts to compile (for a progress display)."""
+    if on_kernel is not None:
+        from numba.core import event
+
+        with event.install_listener("numba:compile", _kernel_listener(on_kernel)):
+            return warm_up(task)
+    import numba
     import numpy as np
 
     import voxelgym
@@ -40,9 +75,14 @@ def warm_up(task: str = "Walker-v0") -> float:
     t0 = time.perf_counter()
     body = np.array([[3, 3, 3, 3, 3]] * 2 + [[3, 3, 0, 3, 3]] * 3)
     pad = voxelgym.max_dims(task)
-    for copies in (4, 1):
-        env = voxelgym.VoxelVectorEnv([body] * copies, task, action_shift=True, pad_to=pad)
-        env.reset(seed=0)
-        for _ in range(3):
-            env.step(np.zeros((copies, pad[1])))
+    threads = numba.get_num_threads()
+    numba.set_num_threads(1)  # workers run one thread: the serial step kernel
+    try:
+        for copies in (4, 1):
+            env = voxelgym.VoxelVectorEnv([body] * copies, task, action_shift=True, pad_to=pad)
+            env.reset(seed=0)
+            for _ in range(3):
+                env.step(np.zeros((copies, pad[1])))
+    finally:
+        numba.set_num_threads(threads)
     return time.perf_counter() - t0
