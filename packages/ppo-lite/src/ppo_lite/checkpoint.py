@@ -10,12 +10,12 @@ load: they are cut into member states first.
 
 from __future__ import annotations
 
-from typing import TYPE_CHECKING
+from typing import Any
 
 import torch
 
-if TYPE_CHECKING:
-    from ppo_lite.trainer import PopulationTrainer
+# a ppo_lite.trainer.PopulationTrainer (typed loosely: the trainer imports this module)
+PopulationTrainer = Any
 
 MEMBER_FORMAT = "ppo-lite/1/member"
 POPULATION_FORMAT = "ppo-lite/2"
