@@ -46,3 +46,14 @@ def test_every_registered_task_is_a_codesign_task_with_laser_words():
         RunConfig.from_mapping({"task": task_id}).validate()
         ml.LaserConfig(task_id, task_text=laser_task_text(task_id))
     assert set(ml.prompts.TASKS) <= set(voxelgym.TASKS)
+
+
+def test_the_ga_and_the_engine_agree_on_the_material_codes():
+    """morph-evolve keeps its own five codes so that the GA imports without the simulator
+    (morph-vae's tests assert it); voxelsim's constants are the definition they must equal."""
+    import morph_evolve.bodies as bodies
+    from voxelsim import constants
+
+    for name in ("EMPTY", "RIGID", "SOFT", "H_ACT", "V_ACT"):
+        assert getattr(bodies, name) == getattr(constants, name), name
+

@@ -8,9 +8,7 @@ from collections import deque
 import numpy as np
 from numpy.typing import ArrayLike
 
-# voxelsim's material codes (importing its constants loads no engine)
-from voxelsim.constants import EMPTY, H_ACT, V_ACT
-
+EMPTY, RIGID, SOFT, H_ACT, V_ACT = 0, 1, 2, 3, 4
 ACTUATORS = (H_ACT, V_ACT)
 # EvoGym's relative weights for (empty, rigid, soft, H, V): normalised 3/7, 1/7, 1/7, 1/7, 1/7
 WEIGHTS = np.array([0.6, 0.2, 0.2, 0.2, 0.2])

@@ -5,33 +5,11 @@ Build a world from :class:`WorldObject` grids (read from an EvoGym world file wi
 worlds at once with :class:`Simulator`.
 """
 
+from voxelsim import worldfile, worlds
+from voxelsim._build import WorldModel, WorldObject, build_world, full_connectivity, is_connected
+from voxelsim._sim import Simulator, orientation
+
 __version__ = "0.1.0"
-
-# Loaded on first use, so that ``voxelsim.constants`` (material codes and colours) costs no
-# numba import: the engine's names and submodules come from here when first asked for.
-_LAZY = {
-    "WorldModel": "voxelsim._build",
-    "WorldObject": "voxelsim._build",
-    "build_world": "voxelsim._build",
-    "full_connectivity": "voxelsim._build",
-    "is_connected": "voxelsim._build",
-    "Simulator": "voxelsim._sim",
-    "orientation": "voxelsim._sim",
-    "worldfile": None,
-    "worlds": None,
-}
-
-
-def __getattr__(name: str):
-    import importlib
-
-    if name not in _LAZY:
-        raise AttributeError(f"module 'voxelsim' has no attribute {name!r}")
-    module = importlib.import_module(_LAZY[name] or f"voxelsim.{name}")
-    value = module if _LAZY[name] is None else getattr(module, name)
-    globals()[name] = value
-    return value
-
 
 __all__ = [
     "Simulator",
