@@ -56,4 +56,3 @@ def test_the_ga_and_the_engine_agree_on_the_material_codes():
 
     for name in ("EMPTY", "RIGID", "SOFT", "H_ACT", "V_ACT"):
         assert getattr(bodies, name) == getattr(constants, name), name
-
