@@ -121,12 +121,11 @@ def _missing(sec: Section, fig, why: str, body: str = "") -> Section:
     return sec
 
 
-def _done(sec: Section, fig, out: Place, name: str, header, rows, legend=None,
-          entries: int | None = None) -> Section:  # fmt: skip
+def _done(sec: Section, fig, out: Place, name: str, header, rows, legend=None) -> Section:
     """The frame's end every figure section shares: the legend (on ``legend``'s axes), the
     PNG saved under ``name`` and the table of ``rows`` under ``header``."""
     if legend is not None:
-        _legend(legend, len(rows) if entries is None else entries)
+        _legend(legend, len(rows))
     sec.image = _save(fig, out, name)
     sec.body = _table(header, rows)
     return sec

@@ -15,9 +15,7 @@ from dataclasses import dataclass, field
 from typing import Any
 
 from codesign.errors import ConfigError
-from codesign.schedules import Setting
-
-Settings = Any  # a codesign.config.RunConfig (see codesign.schedules)
+from codesign.schedules import Setting, Settings
 
 
 def _nothing(cfg: Settings) -> None:

@@ -110,18 +110,16 @@ def stop_workers(conns: Sequence[Connection], procs: Sequence) -> None:
 
 
 class LocalExecutor:
-    """Runs segments one after another in this process, on one torch and one numba thread
-    like a worker (so results never depend on the number of workers)."""
+    """Runs segments one after another in this process, on one torch thread like a worker
+    (so results never depend on the number of workers)."""
 
     workers = 1
 
     def run(self, jobs: Sequence[SegmentJob], progress: Progress | None = None) -> list:
-        import numba
         import torch
 
-        torch_threads, numba_threads = torch.get_num_threads(), numba.get_num_threads()
+        threads = torch.get_num_threads()
         torch.set_num_threads(1)
-        numba.set_num_threads(1)  # the serial step kernel, as a worker process runs it
         try:
             return [
                 run_segment(job, None if progress is None else lambda n, i=i: progress(i, n))
@@ -132,8 +130,7 @@ class LocalExecutor:
                 f"training failed: {type(exc).__name__}: {exc}", traceback.format_exc()
             ) from exc
         finally:
-            torch.set_num_threads(torch_threads)
-            numba.set_num_threads(numba_threads)
+            torch.set_num_threads(threads)
 
     def close(self) -> None:
         pass
