@@ -7,6 +7,7 @@ from hypothesis import example, given, settings
 from hypothesis import strategies as st
 
 import ppo_lite as pl
+from ppo_lite.policy import actor_critic
 
 CFG = pl.PPOConfig(eval_interval=2, num_steps=32, action_shift=False)
 
@@ -109,7 +110,7 @@ def test_deterministic_actions_of_a_member_never_depend_on_its_batch(K, pad, see
         alone = trainer([dims[k]], seed=seed + k, pad_to=pad)
         assert np.array_equal(alone.act(obs[k : k + 1])[0], acts[k]), k
     with torch.no_grad():
-        batched = together._actor_critic(together._normalize(obs))[0][:, 0, :]
+        batched = actor_critic(together.params, together._normalize(obs))[0][:, 0, :]
     mask = together.act_mask.numpy()
     np.testing.assert_allclose(
         acts, np.where(mask, batched.double().numpy(), 0.0), rtol=2e-6, atol=1e-6

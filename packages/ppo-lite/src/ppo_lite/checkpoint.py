@@ -54,9 +54,9 @@ def member_state(trainer: PopulationTrainer, k: int) -> dict:
         "action_dim": a,
         "config": trainer.config.__dict__.copy(),
         "params": {n: cut(n, p) for n, p in trainer.params.items()},
-        "adam_m": {n: cut(n, t) for n, t in trainer.adam_m.items()},
-        "adam_v": {n: cut(n, t) for n, t in trainer.adam_v.items()},
-        "adam_step": int(trainer.adam_step[k]),
+        "adam_m": {n: cut(n, t) for n, t in trainer.adam.first_moment.items()},
+        "adam_v": {n: cut(n, t) for n, t in trainer.adam.second_moment.items()},
+        "adam_step": int(trainer.adam.steps[k]),
         "obs_rms": trainer.obs_rms[k].state_dict(),
         "ret_rms": trainer.ret_rms[k].state_dict(),
         "iteration": int(trainer.iteration[k]),
@@ -81,11 +81,11 @@ def load_member(trainer: PopulationTrainer, k: int, state: dict) -> None:
         for name, param in trainer.params.items():
             for target, source in (
                 (param, state["params"]),
-                (trainer.adam_m[name], state["adam_m"]),
-                (trainer.adam_v[name], state["adam_v"]),
+                (trainer.adam.first_moment[name], state["adam_m"]),
+                (trainer.adam.second_moment[name], state["adam_v"]),
             ):
                 _cut(name, target[k], d, a).copy_(source[name])
-    trainer.adam_step[k] = state["adam_step"]
+    trainer.adam.steps[k] = state["adam_step"]
     trainer.obs_rms[k].load_state_dict(state["obs_rms"])
     trainer.ret_rms[k].load_state_dict(state["ret_rms"])
     trainer.iteration[k] = state["iteration"]
