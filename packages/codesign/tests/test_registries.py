@@ -33,7 +33,8 @@ HALVING = schedules.ScheduleKind(
 )
 MIRROR = searches.SearchKind(
     name="mirror",
-    summary="Mirror: the GA under another name (a test search)",
+    title="Mirror",
+    summary="the GA under another name (a test search)",
     build=lambda cfg, store: me.Population(searches.ga_config(cfg), seed=cfg.seed),
 )
 

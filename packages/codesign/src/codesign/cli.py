@@ -127,7 +127,9 @@ def _registry_options() -> list[click.Option]:
         click.Option(
             ["--search"],
             type=click.Choice(list(SEARCHES)),
-            help="Design search: " + "; ".join(k.summary for k in SEARCHES.values()) + ".",
+            help="Design search: "
+            + "; ".join(f"{k.title}: {k.summary}" for k in SEARCHES.values())
+            + ".",
         ),
     ]
     seen = {"schedule", "search"}
@@ -525,7 +527,7 @@ def _print_estimate(plan, workers, quiet, statuses=None) -> float:
     """The runs, their body-iterations and the core-hours they need on this machine."""
     from codesign import study as studies
     from codesign import throughput as tp
-    from codesign.study_progress import hours
+    from codesign.study_progress import count, hours
 
     cells = plan.cells()
     tasks = sorted({c.config.task for c in cells})
@@ -562,7 +564,7 @@ def _print_estimate(plan, workers, quiet, statuses=None) -> float:
     click.echo(
         f"{plan.name}: {len(cells)} runs, {total_low:,.0f}-{total_high:,.0f} PPO "
         f"body-iterations (adaptive schedules between their bounds); at most "
-        f"{seconds / 3600:,.1f} core-hours, {hours(seconds / n)} on {n} workers. "
+        f"{seconds / 3600:,.1f} core-hours, {hours(seconds / n)} on {count(n, 'worker')}. "
         f"Speed here: {measured}."
     )
     return seconds

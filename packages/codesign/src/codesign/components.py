@@ -55,7 +55,7 @@ def check_components(cfg: Settings) -> None:
             GA_SETTINGS,
         ),
         (
-            f"{search.summary.split(':')[0]} settings ({search_flags})",
+            f"{search.title} settings ({search_flags})",
             lambda: search.check(cfg),
             {**GA_SETTINGS, **search.renames},
         ),

@@ -27,7 +27,10 @@ class SearchKind:
     """One design search: its settings, their check, and how a run builds it."""
 
     name: str
+    title: str
+    """How people write its name (error lines, help): "MorphVAE"."""
     summary: str
+    """What it is, in a few words (the CLI's help)."""
     build: Callable[[Settings, Any], Any]
     """``(run settings, run store or None) -> population`` (ask / select / commit)."""
     check: Callable[[Settings], object] = _nothing
@@ -158,7 +161,8 @@ def _laser(cfg: Settings, store) -> Any:
 register_search(
     SearchKind(
         name="ga",
-        summary="GA: EvoGym's genetic algorithm (morph-evolve)",
+        title="GA",
+        summary="EvoGym's genetic algorithm (morph-evolve)",
         build=_ga,
         in_label=False,
     )
@@ -166,7 +170,8 @@ register_search(
 register_search(
     SearchKind(
         name="morphvae",
-        summary="MorphVAE: a VAE over bodies refitted to the fittest (morph-vae)",
+        title="MorphVAE",
+        summary="a VAE over bodies refitted to the fittest (morph-vae)",
         build=_morphvae,
         check=vae_config,
         settings=(
@@ -179,7 +184,8 @@ register_search(
 register_search(
     SearchKind(
         name="laser",
-        summary="LASeR: GA offspring proposed by a chat model (morph-laser)",
+        title="LASeR",
+        summary="GA offspring proposed by a chat model (morph-laser)",
         build=_laser,
         check=_laser_check,
         preflight=_laser_preflight,

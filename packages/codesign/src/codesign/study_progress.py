@@ -16,6 +16,11 @@ import time
 from codesign.progress import PlainReporter, QuietReporter, _best, _budget_text
 
 
+def count(number: int, noun: str) -> str:
+    """``"1 worker"``, ``"2 workers"``."""
+    return f"{number} {noun}{'' if number == 1 else 's'}"
+
+
 def hours(seconds: float) -> str:
     if not math.isfinite(seconds):
         return "?"
@@ -171,7 +176,9 @@ class PlainStudyReporter(StudyTracker):
 
     def study_started(self, folder, statuses, pool) -> None:
         super().study_started(folder, statuses, pool)
-        self.say(f"study {folder}: {self.headline()} ({pool.backend}, {pool.workers} workers)")
+        self.say(
+            f"study {folder}: {self.headline()} ({pool.backend}, {count(pool.workers, 'worker')})"
+        )
 
     def for_run(self, name, config, kind="run") -> RunTracker:
         study = self
