@@ -169,6 +169,19 @@ def print_table(rows: list[dict], settings: list[tuple[int, float]], n_seeds: in
     print(f"each run's own estimator reproduces its stored r: {ok}")
 
 
+def short_name(run: str, rows: list[dict]) -> str:
+    """A run's name without the leading words every replayed run shares
+    (``Walker-v0-adacontrol-``), so the figure's labels keep what tells them apart."""
+    names = sorted({r["run"] for r in rows})
+    words = [name.split("-") for name in names]
+    shared = 0
+    while len(names) > 1 and all(
+        len(w) > shared + 1 and w[shared] == words[0][shared] for w in words
+    ):
+        shared += 1
+    return "-".join(run.split("-")[shared:])
+
+
 def draw(rows: list[dict], settings: list[tuple[int, float]], path: str) -> None:
     import matplotlib
 
@@ -205,8 +218,8 @@ def draw(rows: list[dict], settings: list[tuple[int, float]], path: str) -> None
         ax.axhline(rows[0]["r_thr"], color="red", lw=1, ls="--", label="r_thr")
         ax.set_yscale("log")
         ax.set_ylabel(f"r ({rule} rule)")
-        ax.legend(fontsize=7, loc="best")
-    labels = [f"{r['run'][:18]} g{r['generation']} C{r['budget']}" for r in rows]
+    axes[0, 0].legend(fontsize=7, loc="upper left", bbox_to_anchor=(1.01, 1.0))
+    labels = [f"{short_name(r['run'], rows)} g{r['generation']} C{r['budget']}" for r in rows]
     axes[-1, 0].set_xticks(x, labels, rotation=90, fontsize=6)
     fig.suptitle("AdaControl's r at every stored pseudo step, by MI estimator")
     fig.tight_layout()
@@ -225,8 +238,7 @@ def write_csv(rows: list[dict], settings: list[tuple[int, float]], path: str) ->
         "r_thr",
         "stored_r",
         "stored_r_reproduced",
-        "exact_paper",
-        "exact_robust",
+        *(f"exact_{rule}" for rule in RULES),
     ]
     extra = [
         f"gd_{s}_{lr:g}_{rule}_{stat}"

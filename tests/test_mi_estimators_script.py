@@ -154,6 +154,7 @@ def test_the_replay_covers_every_step_and_reproduces_stored_ratios(tmp_path, cap
     for r in rows:
         assert r["stored_r_reproduced"] == "True"
         for rule in ac.mi.MI_RULES:
+            assert float(r[f"exact_{rule}"]) > 0  # the exact fit's r under every rule
             share = float(r[f"gd_300_0.05_{rule}_share_on"])
             assert 0.0 <= share <= 1.0
             lo, mid, hi = (float(r[f"gd_300_0.05_{rule}_{k}"]) for k in ("min", "median", "max"))
