@@ -116,3 +116,29 @@ def test_quick_preset_runs_through_the_installed_command(tmp_path):
     assert done.returncode == 0, done.stderr
     assert f"results: {out}/run.sqlite" in done.stdout
     assert (out / "run.sqlite").is_file()
+
+
+DOC_PLANS = sorted((ROOT / "docs" / "reproduction").glob("*.toml"))
+
+
+@pytest.mark.parametrize("path", DOC_PLANS, ids=lambda p: p.name)
+def test_the_study_plans_in_the_docs_load(path):
+    from codesign import plan as plans
+
+    assert plans.load(path).cells(), f"{path.name} has no runs"
+
+
+def test_the_reduced_adacontrol_plan_is_the_reduced_studys_paper_rule_adacontrol_runs():
+    """docs/reproduction.md replays these runs as the reduced study's: same configs."""
+    from codesign import plan as plans
+
+    path = ROOT / "docs" / "reproduction" / "reduced-adacontrol.toml"
+    subset = {c.name: c.config for c in plans.load(path).cells()}
+    reduced = {c.name: c.config for c in plans.builtin("reduced").cells()}
+    assert subset
+    for name, cfg in subset.items():
+        assert reduced[name] == cfg, name
+    assert sorted(subset) == sorted(
+        name for name, cfg in reduced.items()
+        if cfg.schedule == "adacontrol" and cfg.mi_rule == "paper" and cfg.r_thr == 1.1
+    )  # fmt: skip
