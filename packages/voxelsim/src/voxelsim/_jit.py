@@ -45,6 +45,47 @@ def cycle_counter(typingctx):
     return types.uint64(), codegen
 
 
+def _call_codegen(restype):
+    """Codegen of a call, in numba's calling convention, to the compiled function at the
+    integer address that is the first argument; the other arguments are passed on."""
+
+    def codegen(context, builder, signature, args):
+        argtypes = signature.args[1:]
+        fnty = context.call_conv.get_function_type(restype, argtypes)
+        fnptr = builder.inttoptr(args[0], fnty.as_pointer())
+        status, result = context.call_conv.call_function(
+            builder, fnptr, restype, argtypes, args[1:]
+        )
+        with builder.if_then(status.is_error, likely=False):
+            context.call_conv.return_status_propagate(builder, status)
+        return result
+
+    return codegen
+
+
+def _call_python(stepper, *args):
+    """``NUMBA_DISABLE_JIT=1``: the steppers are Python functions, passed instead of addresses."""
+    return stepper(*args)
+
+
+@intrinsic
+def call_group_stepper(typingctx, address, topo, st, group, actions, active, unstable):
+    """``_step_lanes(topo, st, group, ...)`` through its compiled address (see step_batch)."""
+    return types.none(address, topo, st, group, actions, active, unstable), _call_codegen(
+        types.none
+    )
+
+
+@intrinsic
+def call_world_stepper(typingctx, address, topo, st, world, action):
+    """``_step_world(topo, st, world, action)`` through its compiled address."""
+    return types.boolean(address, topo, st, world, action), _call_codegen(types.boolean)
+
+
+if numba.config.DISABLE_JIT:
+    call_group_stepper = call_world_stepper = _call_python
+
+
 @contextmanager
 def slp() -> Iterator[None]:
     """Compile inside this block with LLVM's SLP vectoriser on.

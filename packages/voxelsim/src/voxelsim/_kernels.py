@@ -45,7 +45,15 @@ from voxelsim._broad import (
 )
 from voxelsim._contact import NarrowArrays, narrow
 from voxelsim._geometry import cell_box
-from voxelsim._jit import PROFILE, cycle_counter, jit, jit_inline, jit_parallel
+from voxelsim._jit import (
+    PROFILE,
+    call_group_stepper,
+    call_world_stepper,
+    cycle_counter,
+    jit,
+    jit_inline,
+    jit_parallel,
+)
 
 NL = _lanes.NL
 # State.prof columns (voxelsim._pack.PHASES)
@@ -475,12 +483,19 @@ def _step_lanes(topo, st, g, actions, active, unstable):
 
 
 @jit_parallel
-def step_batch(topo, st, actions, active, unstable):
+def step_batch(topo, st, actions, active, unstable, lanes_address, world_address):
     """Step every world ``w`` with ``active[w]`` once; ``unstable[w]`` gets the verdict.
 
     Worlds run in step groups (``Topology.g_w``): a lane group together, any other world
     alone. Returns -1, or ``w * actions.shape[1] + i`` for the first non-finite action of an
     existing actuator (``i`` < world ``w``'s actuator count), in which case nothing is stepped.
+
+    ``lanes_address`` and ``world_address`` are the compiled :func:`_step_lanes` and
+    :func:`_step_world` (``voxelsim._sim._step_entry``), called through those addresses:
+    called by name, numba would link their whole code into this function and LLVM would
+    generate it again here, twice (the parallel loop's own function and this one), which made
+    this kernel two thirds of a cold compile. An address is a plain integer argument, so the
+    call costs nothing to set up and the kernel stays cacheable.
     """
     for w in range(actions.shape[0]):
         for i in range(topo.w_act[w + 1] - topo.w_act[w]):
@@ -488,11 +503,11 @@ def step_batch(topo, st, actions, active, unstable):
                 return w * actions.shape[1] + i
     for g in numba.prange(topo.g_n.shape[0]):
         if topo.g_lanes[g]:
-            _step_lanes(topo, st, g, actions, active, unstable)
+            call_group_stepper(lanes_address, topo, st, np.uint64(g), actions, active, unstable)
         else:
             w = topo.g_w[g, 0]
             if active[w]:
-                unstable[w] = _step_world(topo, st, w, actions[w])
+                unstable[w] = call_world_stepper(world_address, topo, st, w, actions[w])
             else:
                 unstable[w] = False
     return -1

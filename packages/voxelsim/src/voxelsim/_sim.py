@@ -89,7 +89,7 @@ class Simulator:
             mask = self._active
         args = (self._topo, self._state, self._act, mask, self._unstable)
         if self._step_kernel is None:
-            self._step_kernel = _entry_point(_kernels.step_batch, args)
+            self._step_kernel = _step_entry(args)
         bad = self._step_kernel(*args)  # checks actions (padding may be NaN) before stepping
         if bad >= 0:
             w, i = divmod(bad, self.max_actuators)
@@ -236,16 +236,40 @@ def orientation(points: np.ndarray, initial: np.ndarray) -> float:
     return theta
 
 
-def _entry_point(dispatcher, args: tuple) -> Callable:
-    """``dispatcher``'s compiled code for the types of ``args`` (compiled or loaded from cache).
+def _step_entry(args: tuple) -> Callable:
+    """``step_batch``'s compiled code for the types of ``args`` (topology, state, actions,
+    active, unstable), compiled or loaded from cache, with the group steppers compiled first
+    and their addresses handed to it (see ``step_batch``).
 
-    Calling it directly skips numba's per-call type dispatch, which costs ~7 us for the ~70
-    arrays of a batch (a third of a small world's per-step overhead); the caller must pass
-    arguments of exactly these types.
+    Calling the compiled code directly skips numba's per-call type dispatch, which costs
+    ~7 us for the ~70 arrays of a batch (a third of a small world's per-step overhead); the
+    caller must pass arguments of exactly these types.
     """
-    if not isinstance(dispatcher, numba.core.registry.CPUDispatcher):
-        return dispatcher  # NUMBA_DISABLE_JIT=1: the plain Python function (for debugging)
-    sig = tuple(numba.typeof(a) for a in args)
+    lanes, world = _kernels._step_lanes, _kernels._step_world
+    if not isinstance(lanes, numba.core.registry.CPUDispatcher):  # NUMBA_DISABLE_JIT=1
+        return lambda *step_args: _kernels.step_batch(*step_args, lanes, world)
+    topo, state, actions, active, unstable = (numba.typeof(a) for a in args)
+    # the group index unsigned, as everywhere an index comes from an array (see _kernels)
+    lanes_sig = (topo, state, numba.types.uint64, actions, active, unstable)
+    world_sig = (topo, state, numba.types.int64, actions.copy(ndim=1, layout="C"))
     with slp():
-        dispatcher.compile(sig)
-    return dispatcher.get_overload(sig)
+        addresses = tuple(
+            _compiled_address(kernel, sig)
+            for kernel, sig in ((lanes, lanes_sig), (world, world_sig))
+        )
+        step_sig = (topo, state, actions, active, unstable, numba.types.int64, numba.types.int64)
+        _kernels.step_batch.compile(step_sig)
+    entry = _kernels.step_batch.get_overload(step_sig)
+
+    def step(*step_args):
+        return entry(*step_args, *addresses)
+
+    return step
+
+
+def _compiled_address(dispatcher, sig: tuple) -> int:
+    """Compile ``dispatcher`` for ``sig`` (or load it from cache); the address of its code in
+    numba's calling convention, which ``voxelsim._jit.call_*_stepper`` calls."""
+    dispatcher.compile(sig)
+    compiled = dispatcher.overloads[sig]
+    return compiled.library.get_pointer_to_function(compiled.fndesc.llvm_func_name)
