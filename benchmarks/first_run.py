@@ -16,7 +16,11 @@ machine's load.
 times cold compiles of that checkout's engine and of this one alternately, ``--cold-rounds``
 of each (base, this, this, base, ...), each in a fresh process with an empty cache and that
 side's voxelsim, voxelgym and codesign first on ``PYTHONPATH``, and prints both medians and
-their ratio: how a change moved the first run, measured side by side.
+their ratio: how a change moved the first run, measured side by side. With ``--whole`` each
+round is instead the whole cold first run of the README's main command, compile included:
+``codesign run --preset quick`` with ``--workers`` workers and an empty cache.
+
+    python benchmarks/first_run.py --base-tree DIR [--cold-rounds 2] [--whole]
 """
 
 from __future__ import annotations
@@ -80,8 +84,17 @@ def side_env(tree: Path, cache: str) -> dict:
         paths + ([old] if old else [])))  # fmt: skip
 
 
-def cold_ab(base: Path, rounds: int) -> None:
-    """Alternating cold compiles of ``base``'s engine and this checkout's."""
+def quick_run(workers: int, folder: Path) -> list[str]:
+    """The README's main command, run into ``folder``."""
+    codesign = Path(sys.executable).parent / "codesign"
+    base = [str(codesign)] if codesign.exists() else [sys.executable, "-m", "codesign"]
+    return [*base, "run", "--preset", "quick", "--out", str(folder), "--workers", str(workers),
+            "--quiet"]  # fmt: skip
+
+
+def cold_ab(base: Path, rounds: int, whole: bool, workers: int) -> None:
+    """Alternating cold compiles (or, ``whole``, cold first quick runs) of ``base``'s engine
+    and this checkout's."""
     this = Path(__file__).resolve().parents[1]
     times: dict[str, list[float]] = {"base": [], "this": []}
     for k in range(rounds):
@@ -89,10 +102,14 @@ def cold_ab(base: Path, rounds: int) -> None:
         for side in order:
             with tempfile.TemporaryDirectory() as cache:
                 env = side_env(base if side == "base" else this, cache)
-                times[side].append(timed([sys.executable, "-c", WARM_UP], env))
+                command = quick_run(workers, Path(cache) / "quick") if whole else [
+                    sys.executable, "-c", WARM_UP]  # fmt: skip
+                times[side].append(timed(command, env))
             print(f"round {k + 1}: {side} {times[side][-1]:.0f} s", flush=True)
     b, t = statistics.median(times["base"]), statistics.median(times["this"])
-    print(f"cold compile: base {b:.0f} s, this {t:.0f} s (medians of {rounds}); base / this "
+    what = f"cold first run (codesign run --preset quick, {workers} workers)" if whole else (
+        "cold compile")  # fmt: skip
+    print(f"{what}: base {b:.0f} s, this {t:.0f} s (medians of {rounds}); base / this "
           f"{b / t:.2f}; measured {time.strftime('%Y-%m-%d')}")  # fmt: skip
 
 
@@ -103,9 +120,10 @@ def main() -> None:
     ap.add_argument("--kernels", type=int, default=12, help="kernels listed (largest first)")
     ap.add_argument("--base-tree", type=Path, help="another checkout: alternate cold compiles")
     ap.add_argument("--cold-rounds", type=int, default=2)
+    ap.add_argument("--whole", action="store_true", help="A/B the whole cold first quick run")
     args = ap.parse_args()
     if args.base_tree:
-        cold_ab(args.base_tree, args.cold_rounds)
+        cold_ab(args.base_tree, args.cold_rounds, args.whole, args.workers)
         return
     with tempfile.TemporaryDirectory() as cache:
         env = dict(os.environ, NUMBA_CACHE_DIR=cache)
@@ -113,20 +131,20 @@ def main() -> None:
         cached = [timed([sys.executable, "-c", WARM_UP], env) for _ in range(args.rounds)]
     print(f"engine, cold compile (empty cache): {cold:.0f} s")
     total = sum(seconds for seconds, _ in kernels.values())
+    engine_compiles = sum(count for name, (_, count) in kernels.items()
+                          if name.startswith(("voxelsim.", "voxelgym.")))  # fmt: skip
+    print(f"  {engine_compiles} compiles of the engine's own kernels (codesign.engine."
+          f"COLD_KERNELS, the progress display's 'of about')")  # fmt: skip
     print(f"  where it goes ({len(kernels)} kernels, {total:.0f} s of compiling):")
     for name, (seconds, count) in sorted(kernels.items(), key=lambda kv: -kv[1][0])[
         : args.kernels
     ]:
         print(f"  {seconds:7.1f} s {100 * seconds / total:5.1f} %  x{count:<3d} {name}")
     print(f"engine, cached start: {statistics.median(cached):.1f} s (median of {args.rounds})")
-    codesign = Path(sys.executable).parent / "codesign"
-    base = [str(codesign)] if codesign.exists() else [sys.executable, "-m", "codesign"]
     walls = []
     for _ in range(args.rounds):
         with tempfile.TemporaryDirectory() as tmp:
-            out = Path(tmp) / "quick"
-            walls.append(timed([*base, "run", "--preset", "quick", "--out", str(out),
-                                "--workers", str(args.workers), "--quiet"]))  # fmt: skip
+            walls.append(timed(quick_run(args.workers, Path(tmp) / "quick")))
     print(f"codesign run --preset quick, {args.workers} workers, cache warm: "
           f"{statistics.median(walls):.0f} s (median of {args.rounds}: "
           f"{', '.join(f'{w:.0f}' for w in walls)})")  # fmt: skip

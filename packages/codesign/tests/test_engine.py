@@ -49,6 +49,19 @@ def test_the_warm_up_steps_the_engine():
     assert engine.warm_up() > 0
 
 
+def test_the_warm_up_prepares_the_workers_step_entry_and_keeps_the_thread_count():
+    """A worker steps on one numba thread, through voxelsim's one-thread entry: the warm-up
+    compiles (or loads) that entry, and gives the process back its own thread count."""
+    import numba
+
+    from voxelsim import _kernels
+
+    threads = numba.get_num_threads()
+    engine.warm_up()
+    assert _kernels.step_serial.signatures
+    assert numba.get_num_threads() == threads
+
+
 LISTEN_TO_ONE_KERNEL = """
 from numba.core import event
 from codesign import engine

@@ -67,6 +67,38 @@ def test_batched_equals_one_by_one(seed):
         np.testing.assert_array_equal(batch.velocities(i), s.velocities(0))
 
 
+@settings(max_examples=3)
+@given(seed=seeds)
+def test_one_numba_thread_steps_as_many_do(seed):
+    """One numba thread takes the serial step entry (``_kernels.step_serial``), more take the
+    parallel one (``step_batch``): the same numbers, unstable verdicts included."""
+    import numba
+
+    if numba.config.NUMBA_NUM_THREADS < 2:
+        pytest.skip("numba has one thread here: no parallel entry to compare with")
+    rng = np.random.default_rng(seed)
+    body = random_body(seed)
+    worlds = [vs.worlds.TASK_WORLDS[task](body) for task in TASKS] * 2
+    worlds += [vs.worlds.TASK_WORLDS["Walker-v0"](random_body(seed + 1))] * 4  # a lane group
+    sims = {threads: vs.Simulator(worlds) for threads in (1, 2)}
+    assert sims[1]._topo.g_lanes.any()
+    threads_before = numba.get_num_threads()
+    try:
+        for acts in rng.uniform(0.4, 1.8, (30, len(worlds), sims[1].max_actuators)):
+            active = rng.random(len(worlds)) < 0.8
+            verdicts = {}
+            for threads, sim in sims.items():
+                numba.set_num_threads(threads)
+                verdicts[threads] = sim.step(acts, active=active)
+                sim.reset(verdicts[threads])
+            np.testing.assert_array_equal(verdicts[1], verdicts[2])
+    finally:
+        numba.set_num_threads(threads_before)
+    for w in range(len(worlds)):
+        np.testing.assert_array_equal(sims[1].positions(w), sims[2].positions(w))
+        np.testing.assert_array_equal(sims[1].velocities(w), sims[2].velocities(w))
+
+
 def _world_set(body):
     """The four task worlds plus one whose terrain is loaded after the robot (the broad
     phase's dynamic-before-static order)."""

@@ -58,15 +58,16 @@ def _kernel_listener(on_kernel):
 
 
 def warm_up(task: str = "Walker-v0", on_kernel=None) -> float:
-    """Step the engine as training and evaluation do (four worlds of one body, and one), so
-    that every kernel is compiled (or loaded from the cache); returns the seconds it took.
-    ``on_kernel(name, count)`` is told each kernel numba starts to compile (for a progress
-    display)."""
+    """Step the engine as training and evaluation do (four worlds of one body, and one, on
+    one numba thread as in a worker), so that every kernel they use is compiled (or loaded
+    from the cache); returns the seconds it took. ``on_kernel(name, count)`` is told each
+    kernel numba starts to compile (for a progress display)."""
     if on_kernel is not None:
         from numba.core import event
 
         with event.install_listener("numba:compile", _kernel_listener(on_kernel)):
             return warm_up(task)
+    import numba
     import numpy as np
 
     import voxelgym
@@ -74,9 +75,14 @@ def warm_up(task: str = "Walker-v0", on_kernel=None) -> float:
     t0 = time.perf_counter()
     body = np.array([[3, 3, 3, 3, 3]] * 2 + [[3, 3, 0, 3, 3]] * 3)
     pad = voxelgym.max_dims(task)
-    for copies in (4, 1):
-        env = voxelgym.VoxelVectorEnv([body] * copies, task, action_shift=True, pad_to=pad)
-        env.reset(seed=0)
-        for _ in range(3):
-            env.step(np.zeros((copies, pad[1])))
+    threads = numba.get_num_threads()
+    numba.set_num_threads(1)  # as a worker steps: voxelsim's one-thread step entry
+    try:
+        for copies in (4, 1):
+            env = voxelgym.VoxelVectorEnv([body] * copies, task, action_shift=True, pad_to=pad)
+            env.reset(seed=0)
+            for _ in range(3):
+                env.step(np.zeros((copies, pad[1])))
+    finally:
+        numba.set_num_threads(threads)
     return time.perf_counter() - t0

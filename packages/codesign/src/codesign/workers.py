@@ -110,16 +110,19 @@ def stop_workers(conns: Sequence[Connection], procs: Sequence) -> None:
 
 
 class LocalExecutor:
-    """Runs segments one after another in this process, on one torch thread like a worker
-    (so results never depend on the number of workers)."""
+    """Runs segments one after another in this process, on one torch thread and one numba
+    thread like a worker (so results never depend on the number of workers, and the engine
+    uses the step entry a worker compiled)."""
 
     workers = 1
 
     def run(self, jobs: Sequence[SegmentJob], progress: Progress | None = None) -> list:
+        import numba
         import torch
 
-        threads = torch.get_num_threads()
+        threads, numba_threads = torch.get_num_threads(), numba.get_num_threads()
         torch.set_num_threads(1)
+        numba.set_num_threads(1)
         try:
             return [
                 run_segment(job, None if progress is None else lambda n, i=i: progress(i, n))
@@ -131,6 +134,7 @@ class LocalExecutor:
             ) from exc
         finally:
             torch.set_num_threads(threads)
+            numba.set_num_threads(numba_threads)
 
     def close(self) -> None:
         pass

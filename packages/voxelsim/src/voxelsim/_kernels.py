@@ -2,10 +2,11 @@
 
 Each world's arithmetic is exactly the operation order of docs/physics.md §3.2 and §11 (no
 fastmath), so its numbers are the same whether it is stepped alone, in a batch, or in a lane
-group: ``step_batch`` runs step groups in a ``prange`` loop, a lone world through
-``_step_world`` and three or four worlds of one topology through ``_step_lanes``, whose RK4
-and (for groups that fit the L1 cache) projection run in packed instructions across the
-worlds (``voxelsim._lanes``) while contacts run per world through the same phase helpers.
+group, on one thread or many: ``step_batch`` runs step groups in a ``prange`` loop
+(``step_serial`` in a plain one), a lone world through ``_step_world`` and three or four
+worlds of one topology through ``_step_lanes``, whose RK4 and (for groups that fit the L1
+cache) projection run in packed instructions across the worlds (``voxelsim._lanes``) while
+contacts run per world through the same phase helpers.
 Python never enters the per-substep path.
 
 The phases live in their own modules: ``_broad`` (which cell pairs overlap), ``_contact`` (the
@@ -482,34 +483,62 @@ def _step_lanes(topo, st, g, actions, active, unstable):
     _share(prof, ws, live, n_live, _STEP, t)
 
 
-@jit_parallel
-def step_batch(topo, st, actions, active, unstable, lanes_address, world_address):
-    """Step every world ``w`` with ``active[w]`` once; ``unstable[w]`` gets the verdict.
-
-    Worlds run in step groups (``Topology.g_w``): a lane group together, any other world
-    alone. Returns -1, or ``w * actions.shape[1] + i`` for the first non-finite action of an
-    existing actuator (``i`` < world ``w``'s actuator count), in which case nothing is stepped.
-
-    ``lanes_address`` and ``world_address`` are the compiled :func:`_step_lanes` and
-    :func:`_step_world` (``voxelsim._sim._step_entry``), called through those addresses:
-    called by name, numba would link their whole code into this function and LLVM would
-    generate it again here, twice (the parallel loop's own function and this one), which made
-    this kernel two thirds of a cold compile. An address is a plain integer argument, so the
-    call costs nothing to set up and the kernel stays cacheable.
-    """
+@jit
+def first_bad_action(topo, actions):
+    """-1, or ``w * actions.shape[1] + i`` for the first non-finite action of an existing
+    actuator (``i`` < world ``w``'s actuator count)."""
     for w in range(actions.shape[0]):
         for i in range(topo.w_act[w + 1] - topo.w_act[w]):
             if not math.isfinite(actions[w, i]):
                 return w * actions.shape[1] + i
-    for g in numba.prange(topo.g_n.shape[0]):
-        if topo.g_lanes[g]:
-            call_group_stepper(lanes_address, topo, st, np.uint64(g), actions, active, unstable)
+    return -1
+
+
+@jit_inline
+def _step_group(topo, st, g, actions, active, unstable, lanes_address, world_address):
+    """Step group ``g``: a lane group together, any other world alone."""
+    if topo.g_lanes[g]:
+        call_group_stepper(lanes_address, topo, st, np.uint64(g), actions, active, unstable)
+    else:
+        w = topo.g_w[g, 0]
+        if active[w]:
+            unstable[w] = call_world_stepper(world_address, topo, st, w, actions[w])
         else:
-            w = topo.g_w[g, 0]
-            if active[w]:
-                unstable[w] = call_world_stepper(world_address, topo, st, w, actions[w])
-            else:
-                unstable[w] = False
+            unstable[w] = False
+
+
+@jit_parallel
+def step_batch(topo, st, actions, active, unstable, lanes_address, world_address):
+    """Step every world ``w`` with ``active[w]`` once, its step groups (``Topology.g_w``) in
+    numba's threads; ``unstable[w]`` gets the verdict. Returns ``first_bad_action``, and
+    steps nothing unless it is -1.
+
+    ``lanes_address`` and ``world_address`` are the compiled :func:`_step_lanes` and
+    :func:`_step_world` (``voxelsim._sim._step_entry``), called through those addresses:
+    called by name, numba would link their whole code into this function and LLVM would
+    generate it again here, twice (the parallel loop's own function and this one). An
+    address is a plain integer argument, so the call costs nothing to set up and the kernel
+    stays cacheable.
+    """
+    bad = first_bad_action(topo, actions)
+    if bad >= 0:
+        return bad
+    for g in numba.prange(topo.g_n.shape[0]):
+        _step_group(topo, st, g, actions, active, unstable, lanes_address, world_address)
+    return -1
+
+
+@jit
+def step_serial(topo, st, actions, active, unstable, lanes_address, world_address):
+    """``step_batch`` in one thread, for a process that runs numba on one thread (every
+    training worker): the same steppers at the same addresses, so the same numbers, without
+    the parallel loop, whose compile (a gufunc taking every array of the batch) is most of
+    a cold compile."""
+    bad = first_bad_action(topo, actions)
+    if bad >= 0:
+        return bad
+    for g in range(topo.g_n.shape[0]):
+        _step_group(topo, st, g, actions, active, unstable, lanes_address, world_address)
     return -1
 
 

@@ -237,9 +237,10 @@ def orientation(points: np.ndarray, initial: np.ndarray) -> float:
 
 
 def _step_entry(args: tuple) -> Callable:
-    """``step_batch``'s compiled code for the types of ``args`` (topology, state, actions,
-    active, unstable), compiled or loaded from cache, with the group steppers compiled first
-    and their addresses handed to it (see ``step_batch``).
+    """The step's compiled code for the types of ``args`` (topology, state, actions, active,
+    unstable): ``step_serial`` while numba runs one thread, else ``step_batch``, each compiled
+    (or loaded from cache) on its first use, with the group steppers compiled first and their
+    addresses handed to it (see ``step_batch``).
 
     Calling the compiled code directly skips numba's per-call type dispatch, which costs
     ~7 us for the ~70 arrays of a batch (a third of a small world's per-step overhead); the
@@ -247,22 +248,30 @@ def _step_entry(args: tuple) -> Callable:
     """
     lanes, world = _kernels._step_lanes, _kernels._step_world
     if not isinstance(lanes, numba.core.registry.CPUDispatcher):  # NUMBA_DISABLE_JIT=1
-        return lambda *step_args: _kernels.step_batch(*step_args, lanes, world)
+        return lambda *step_args: _kernels.step_serial(*step_args, lanes, world)
     topo, state, actions, active, unstable = (numba.typeof(a) for a in args)
     # the group index unsigned, as everywhere an index comes from an array (see _kernels)
     lanes_sig = (topo, state, numba.types.uint64, actions, active, unstable)
     world_sig = (topo, state, numba.types.int64, actions.copy(ndim=1, layout="C"))
+    step_sig = (topo, state, actions, active, unstable, numba.types.int64, numba.types.int64)
     with slp():
         addresses = tuple(
             _compiled_address(kernel, sig)
             for kernel, sig in ((lanes, lanes_sig), (world, world_sig))
         )
-        step_sig = (topo, state, actions, active, unstable, numba.types.int64, numba.types.int64)
-        _kernels.step_batch.compile(step_sig)
-    entry = _kernels.step_batch.get_overload(step_sig)
+    entries: dict[bool, Callable] = {}
+
+    def entry(serial: bool) -> Callable:
+        kernel = _kernels.step_serial if serial else _kernels.step_batch
+        kernel.compile(step_sig)
+        return kernel.get_overload(step_sig)
 
     def step(*step_args):
-        return entry(*step_args, *addresses)
+        serial = numba.get_num_threads() == 1
+        compiled = entries.get(serial)
+        if compiled is None:
+            compiled = entries[serial] = entry(serial)
+        return compiled(*step_args, *addresses)
 
     return step
 
