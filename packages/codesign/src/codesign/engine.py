@@ -5,6 +5,8 @@ like a hang on a first run)."""
 from __future__ import annotations
 
 import time
+from collections.abc import Iterator
+from contextlib import contextmanager
 from pathlib import Path
 
 
@@ -57,6 +59,20 @@ def _kernel_listener(on_kernel):
     return KernelListener()
 
 
+@contextmanager
+def one_numba_thread() -> Iterator[None]:
+    """numba on one thread inside the block, as in a worker (voxelsim then steps through its
+    one-thread entry, the one a worker compiles); the process's own count after it."""
+    import numba
+
+    threads = numba.get_num_threads()
+    numba.set_num_threads(1)
+    try:
+        yield
+    finally:
+        numba.set_num_threads(threads)
+
+
 def warm_up(task: str = "Walker-v0", on_kernel=None) -> float:
     """Step the engine as training and evaluation do (four worlds of one body, and one, on
     one numba thread as in a worker), so that every kernel they use is compiled (or loaded
@@ -67,7 +83,6 @@ def warm_up(task: str = "Walker-v0", on_kernel=None) -> float:
 
         with event.install_listener("numba:compile", _kernel_listener(on_kernel)):
             return warm_up(task)
-    import numba
     import numpy as np
 
     import voxelgym
@@ -75,14 +90,10 @@ def warm_up(task: str = "Walker-v0", on_kernel=None) -> float:
     t0 = time.perf_counter()
     body = np.array([[3, 3, 3, 3, 3]] * 2 + [[3, 3, 0, 3, 3]] * 3)
     pad = voxelgym.max_dims(task)
-    threads = numba.get_num_threads()
-    numba.set_num_threads(1)  # as a worker steps: voxelsim's one-thread step entry
-    try:
+    with one_numba_thread():
         for copies in (4, 1):
             env = voxelgym.VoxelVectorEnv([body] * copies, task, action_shift=True, pad_to=pad)
             env.reset(seed=0)
             for _ in range(3):
                 env.step(np.zeros((copies, pad[1])))
-    finally:
-        numba.set_num_threads(threads)
     return time.perf_counter() - t0

@@ -18,6 +18,7 @@ from contextlib import contextmanager
 from multiprocessing.connection import Connection
 from typing import Protocol
 
+from codesign.engine import one_numba_thread
 from codesign.errors import WorkerError
 from codesign.training import SegmentJob, run_segment
 
@@ -117,24 +118,22 @@ class LocalExecutor:
     workers = 1
 
     def run(self, jobs: Sequence[SegmentJob], progress: Progress | None = None) -> list:
-        import numba
         import torch
 
-        threads, numba_threads = torch.get_num_threads(), numba.get_num_threads()
+        threads = torch.get_num_threads()
         torch.set_num_threads(1)
-        numba.set_num_threads(1)
         try:
-            return [
-                run_segment(job, None if progress is None else lambda n, i=i: progress(i, n))
-                for i, job in enumerate(jobs)
-            ]
+            with one_numba_thread():
+                return [
+                    run_segment(job, None if progress is None else lambda n, i=i: progress(i, n))
+                    for i, job in enumerate(jobs)
+                ]
         except Exception as exc:  # same report as a worker process gives
             raise WorkerError(
                 f"training failed: {type(exc).__name__}: {exc}", traceback.format_exc()
             ) from exc
         finally:
             torch.set_num_threads(threads)
-            numba.set_num_threads(numba_threads)
 
     def close(self) -> None:
         pass
