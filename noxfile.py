@@ -24,6 +24,10 @@ CONSTRAINTS = str(ROOT / "constraints.txt")
 PACKAGES = sorted(p.parent.name for p in (ROOT / "packages").glob("*/pyproject.toml"))
 
 nox.options.default_venv_backend = "uv|virtualenv"
+# uv installs no bytecode, so where the environment sets PYTHONDONTWRITEBYTECODE every Python
+# process of a session (the tests start hundreds: CLI calls, spawned workers) would compile
+# torch's, numba's and the packages' sources again, 2-4 s each; the first import writes it.
+os.environ.pop("PYTHONDONTWRITEBYTECODE", None)
 if "PIP_FIND_LINKS" in os.environ:
     os.environ.setdefault("UV_FIND_LINKS", os.environ["PIP_FIND_LINKS"])
 nox.options.sessions = ["lint", "tests", "isolated", "integration", "ray"]

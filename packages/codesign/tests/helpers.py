@@ -27,11 +27,21 @@ def codesign(*args: str, check: bool = True, timeout: float = 600) -> subprocess
     return out
 
 
+def export(folder: Path, table: str) -> str:
+    """``codesign export FOLDER --table TABLE``'s output, from the command run in this process
+    (the tests compare hundreds of exports; a process each would cost seconds apiece)."""
+    from click.testing import CliRunner
+
+    from codesign.cli import main
+
+    out = CliRunner().invoke(main, ["export", str(folder), "--table", table])
+    if out.exit_code != 0:
+        raise AssertionError(f"codesign export {folder} --table {table} failed:\n{out.output}")
+    return out.stdout
+
+
 def exports(folder: Path) -> dict[str, str]:
-    return {
-        t: codesign("export", str(folder), "--table", t).stdout
-        for t in ("bodies", "curves", "ppo", "steps", "generations")
-    }
+    return {t: export(folder, t) for t in ("bodies", "curves", "ppo", "steps", "generations")}
 
 
 # A study of the TINY settings: two schedules x two seeds, two bodies of each re-evaluated.

@@ -50,6 +50,29 @@ def test_existing_run_folder_is_never_touched(tmp_path):
     assert "not empty" in out.output
 
 
+def test_a_bad_folder_fails_before_the_engine_compiles(tmp_path, monkeypatch):
+    """On a first run (no compiled kernels yet) a bad folder is refused at once, not after the
+    minutes of compiling."""
+    from codesign import engine
+
+    def no_compile(*args, **kwargs):
+        raise AssertionError("the engine was compiled for a command that must fail first")
+
+    monkeypatch.setattr(engine, "cached_kernels", lambda: 0)
+    monkeypatch.setattr(engine, "warm_up", no_compile)
+    taken = tmp_path / "taken"
+    taken.mkdir()
+    (taken / "notes.txt").write_text("x")
+    for args, message in (
+        (["run", "--preset", "quick", "--out", str(taken)], "not empty"),
+        (["resume", str(tmp_path / "nowhere")], "nowhere"),
+        (["reevaluate", str(taken)], "taken"),
+    ):
+        out = run_cli(*args)
+        assert out.exit_code == 1, out.output
+        assert message in out.output
+
+
 def test_corrupt_and_foreign_databases(tmp_path):
     corrupt = tmp_path / "corrupt"
     corrupt.mkdir()

@@ -62,6 +62,16 @@ def _prepare_engine(quiet: bool) -> None:
     click.echo(f"engine compiled in {seconds:.0f} s (cached in {engine.cache_dir()})", err=True)
 
 
+def _check_run_folder(folder) -> None:
+    """Open and close a run folder: a missing, corrupt or foreign one fails in one line before
+    the engine compiles."""
+    try:
+        with RunStore.open(folder):
+            pass
+    except StoreError as exc:
+        _fail(exc)
+
+
 def _workers(value: int | None) -> int:
     return int(value) if value else (os.cpu_count() or 1)
 
@@ -209,9 +219,10 @@ def run(config_file, preset_name, out, workers, quiet, log, **options) -> None:
         if "task" in given:
             given["task"] = normalise_task(given["task"])
         cfg = RunConfig.from_mapping(given, cfg).validate()
-    except ConfigError as exc:
+        folder = Path(out or f"runs/{cfg.task}-{cfg.schedule.replace(':', '-')}-seed{cfg.seed}")
+        RunStore.check_new(folder)  # before the engine compiles: a bad --out fails at once
+    except (ConfigError, StoreError) as exc:
         _fail(exc)
-    folder = Path(out or f"runs/{cfg.task}-{cfg.schedule.replace(':', '-')}-seed{cfg.seed}")
     _prepare_engine(quiet)
     try:
         summary = runner.start(folder, cfg, workers, _reporter(quiet, log))
@@ -242,6 +253,7 @@ def resume(folder, workers, quiet, log) -> None:
     """Continue a run that stopped or was killed, with its stored settings."""
     from codesign import run as runner
 
+    _check_run_folder(folder)
     _prepare_engine(quiet)
     try:
         summary = runner.resume(folder, _workers(workers), _reporter(quiet, log))
@@ -274,6 +286,7 @@ def reevaluate(folder, iterations, top, all_bodies, body_ids, workers, quiet, lo
     (resumable; stored in the run's database)."""
     from codesign import run as runner
 
+    _check_run_folder(folder)
     _prepare_engine(quiet)
     try:
         rows = runner.reevaluate(

@@ -60,22 +60,26 @@ def _kernel_listener(on_kernel):
 
 
 @contextmanager
-def one_numba_thread() -> Iterator[None]:
-    """numba on one thread inside the block, as in a worker (voxelsim then steps through its
-    one-thread entry, the one a worker compiles); the process's own count after it."""
+def one_thread() -> Iterator[None]:
+    """numba and torch on one thread inside the block, as in a worker: voxelsim then steps
+    through its one-thread entry (the one a worker compiles) and PPO's floating-point sums
+    are a worker's; the process's own counts come back after it."""
     import numba
+    import torch
 
-    threads = numba.get_num_threads()
+    numba_threads, torch_threads = numba.get_num_threads(), torch.get_num_threads()
     numba.set_num_threads(1)
+    torch.set_num_threads(1)
     try:
         yield
     finally:
-        numba.set_num_threads(threads)
+        numba.set_num_threads(numba_threads)
+        torch.set_num_threads(torch_threads)
 
 
 def warm_up(task: str = "Walker-v0", on_kernel=None) -> float:
     """Step the engine as training and evaluation do (four worlds of one body, and one, on
-    one numba thread as in a worker), so that every kernel they use is compiled (or loaded
+    one thread as in a worker), so that every kernel they use is compiled (or loaded
     from the cache); returns the seconds it took. ``on_kernel(name, count)`` is told each
     kernel numba starts to compile (for a progress display)."""
     if on_kernel is not None:
@@ -90,7 +94,7 @@ def warm_up(task: str = "Walker-v0", on_kernel=None) -> float:
     t0 = time.perf_counter()
     body = np.array([[3, 3, 3, 3, 3]] * 2 + [[3, 3, 0, 3, 3]] * 3)
     pad = voxelgym.max_dims(task)
-    with one_numba_thread():
+    with one_thread():
         for copies in (4, 1):
             env = voxelgym.VoxelVectorEnv([body] * copies, task, action_shift=True, pad_to=pad)
             env.reset(seed=0)

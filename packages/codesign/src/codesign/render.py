@@ -8,6 +8,7 @@ from pathlib import Path
 
 import numpy as np
 
+from codesign.engine import one_thread
 from codesign.store import RunStore, StoreError
 from codesign.training import _load, evaluation_episode, ppo_config
 from voxelsim.constants import MATERIAL_COLORS
@@ -76,7 +77,8 @@ def animate(folder, body: int | None, iterations: int | None, out, every: int = 
         if t % every == 0:
             frames.append(view.render()[0])
 
-    (episode,) = evaluation_episode(trainer, view, 1.0, on_step=grab)
+    with one_thread():  # as the episode was stepped in a worker
+        (episode,) = evaluation_episode(trainer, view, 1.0, on_step=grab)
     voxelgym.save_animation(frames, out, fps=max(1, round(100 / every)))
     return {
         "body": body,

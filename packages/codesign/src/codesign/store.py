@@ -144,9 +144,9 @@ class RunStore:
         conn.execute("PRAGMA foreign_keys=ON")
         return conn
 
-    @classmethod
-    def create(cls, folder: str | Path, config: RunConfig, version: str) -> RunStore:
-        """A new run folder; refuses a folder that already holds anything."""
+    @staticmethod
+    def check_new(folder: str | Path) -> None:
+        """Raise :class:`StoreError` unless ``folder`` is free for a new run (absent or empty)."""
         folder = Path(folder)
         if folder.exists() and (not folder.is_dir() or any(folder.iterdir())):
             if (folder / DB_NAME).exists():
@@ -154,6 +154,12 @@ class RunStore:
                     f"{folder} already holds a run; continue it with `codesign resume {folder}`"
                 )
             raise StoreError(f"{folder} exists and is not empty; choose a new --out folder")
+
+    @classmethod
+    def create(cls, folder: str | Path, config: RunConfig, version: str) -> RunStore:
+        """A new run folder; refuses a folder that already holds anything."""
+        folder = Path(folder)
+        cls.check_new(folder)
         (folder / CONTROLLERS).mkdir(parents=True, exist_ok=True)
         conn = cls._connect(folder / DB_NAME)
         with _transaction(conn):

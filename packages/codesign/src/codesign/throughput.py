@@ -56,15 +56,11 @@ def _measure(task: str) -> dict:
     :func:`~codesign.training.run_segment`, exactly as a worker trains them, timed from its
     progress reports (the first iteration, which compiles or loads the engine, is left out;
     the time after the last iteration is the evaluation episode)."""
-    import numba
     import numpy as np
-    import torch
 
     import morph_evolve as me
     from codesign.training import SegmentJob, member_seed, run_segment
 
-    numba.set_num_threads(1)
-    torch.set_num_threads(1)
     rng = np.random.default_rng(0)
     bodies = [me.sample_body((5, 5), rng) for _ in range(MEASURE_BODIES)]
     job = SegmentJob(

@@ -16,6 +16,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from codesign.engine import one_thread
+
 
 @dataclass
 class SegmentJob:
@@ -88,7 +90,14 @@ def evaluation_episode(
 
 
 def run_segment(job: SegmentJob, progress: Callable[[int], None] | None = None) -> list[dict]:
-    """Train one segment; ``progress(iterations_done)`` after every PPO iteration."""
+    """Train one segment; ``progress(iterations_done)`` after every PPO iteration. It trains
+    on one numba and one torch thread wherever it runs, as in a worker, so its results never
+    depend on the process it ran in and the engine only needs the kernels a worker uses."""
+    with one_thread():
+        return _train_segment(job, progress)
+
+
+def _train_segment(job: SegmentJob, progress: Callable[[int], None] | None) -> list[dict]:
     import ppo_lite as pl
     import voxelgym
 

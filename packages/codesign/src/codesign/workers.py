@@ -18,7 +18,6 @@ from contextlib import contextmanager
 from multiprocessing.connection import Connection
 from typing import Protocol
 
-from codesign.engine import one_numba_thread
 from codesign.errors import WorkerError
 from codesign.training import SegmentJob, run_segment
 
@@ -111,29 +110,22 @@ def stop_workers(conns: Sequence[Connection], procs: Sequence) -> None:
 
 
 class LocalExecutor:
-    """Runs segments one after another in this process, on one torch thread and one numba
-    thread like a worker (so results never depend on the number of workers, and the engine
-    uses the step entry a worker compiled)."""
+    """Runs segments one after another in this process (each on one thread, as in a worker:
+    see :func:`~codesign.training.run_segment`), so results never depend on the number of
+    workers."""
 
     workers = 1
 
     def run(self, jobs: Sequence[SegmentJob], progress: Progress | None = None) -> list:
-        import torch
-
-        threads = torch.get_num_threads()
-        torch.set_num_threads(1)
         try:
-            with one_numba_thread():
-                return [
-                    run_segment(job, None if progress is None else lambda n, i=i: progress(i, n))
-                    for i, job in enumerate(jobs)
-                ]
+            return [
+                run_segment(job, None if progress is None else lambda n, i=i: progress(i, n))
+                for i, job in enumerate(jobs)
+            ]
         except Exception as exc:  # same report as a worker process gives
             raise WorkerError(
                 f"training failed: {type(exc).__name__}: {exc}", traceback.format_exc()
             ) from exc
-        finally:
-            torch.set_num_threads(threads)
 
     def close(self) -> None:
         pass
