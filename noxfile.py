@@ -91,12 +91,17 @@ def lint(session: nox.Session) -> None:
     session.run("ruff", "format", "--check", ".")
 
 
+# Packages whose tests are mostly whole runs in subprocesses, spread over every core by
+# pytest-xdist (a test extra there); a file's tests stay on one process, with its fixtures.
+SPREAD = {"codesign": ["-n", "auto", "--dist", "loadfile"]}
+
+
 @nox.session
 @nox.parametrize("package", PACKAGES)
 def tests(session: nox.Session, package: str) -> None:
     """One package's tests in its own virtualenv with only its declared dependencies."""
     install_packages(session, [package], extras="test")
-    session.run("pytest", f"packages/{package}/tests", *session.posargs)
+    session.run("pytest", f"packages/{package}/tests", *SPREAD.get(package, []), *session.posargs)
 
 
 ISOLATION_CHECK = """
