@@ -27,14 +27,19 @@ def codesign(*args: str, check: bool = True, timeout: float = 600) -> subprocess
     return out
 
 
-def export(folder: Path, table: str) -> str:
-    """``codesign export FOLDER --table TABLE``'s output, from the command run in this process
-    (the tests compare hundreds of exports; a process each would cost seconds apiece)."""
+def run_cli(*args: str):
+    """The ``codesign`` command run in this process (click's runner): its result."""
     from click.testing import CliRunner
 
     from codesign.cli import main
 
-    out = CliRunner().invoke(main, ["export", str(folder), "--table", table])
+    return CliRunner().invoke(main, list(args))
+
+
+def export(folder: Path, table: str) -> str:
+    """``codesign export FOLDER --table TABLE``'s output, from the command run in this process
+    (the tests compare hundreds of exports; a process each would cost seconds apiece)."""
+    out = run_cli("export", str(folder), "--table", table)
     if out.exit_code != 0:
         raise AssertionError(f"codesign export {folder} --table {table} failed:\n{out.output}")
     return out.stdout

@@ -3,14 +3,7 @@
 import sqlite3
 
 import pytest
-from click.testing import CliRunner
-from helpers import codesign
-
-from codesign.cli import main
-
-
-def run_cli(*args):
-    return CliRunner().invoke(main, list(args))
+from helpers import codesign, run_cli
 
 
 @pytest.mark.parametrize(

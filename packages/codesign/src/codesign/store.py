@@ -112,6 +112,17 @@ def _transaction(conn: sqlite3.Connection):
     conn.execute("COMMIT")
 
 
+def check_free(folder: Path, marker: str, holds: str, resume: str) -> None:
+    """Raise :class:`StoreError` unless ``folder`` is absent or empty; one holding ``marker``
+    already holds a ``holds`` (a run, a study), which ``resume FOLDER`` continues."""
+    if folder.exists() and (not folder.is_dir() or any(folder.iterdir())):
+        if (folder / marker).exists():
+            raise StoreError(
+                f"{folder} already holds a {holds}; continue it with `{resume} {folder}`"
+            )
+        raise StoreError(f"{folder} exists and is not empty; choose a new --out folder")
+
+
 def folder_lock(folder: Path):
     """An exclusive lock on ``folder``, held while the returned file stays open (``None``
     where the OS has no ``fcntl``); ``OSError`` when another process holds it. The OS drops
@@ -147,13 +158,7 @@ class RunStore:
     @staticmethod
     def check_new(folder: str | Path) -> None:
         """Raise :class:`StoreError` unless ``folder`` is free for a new run (absent or empty)."""
-        folder = Path(folder)
-        if folder.exists() and (not folder.is_dir() or any(folder.iterdir())):
-            if (folder / DB_NAME).exists():
-                raise StoreError(
-                    f"{folder} already holds a run; continue it with `codesign resume {folder}`"
-                )
-            raise StoreError(f"{folder} exists and is not empty; choose a new --out folder")
+        check_free(Path(folder), DB_NAME, "run", "codesign resume")
 
     @classmethod
     def create(cls, folder: str | Path, config: RunConfig, version: str) -> RunStore:

@@ -26,7 +26,7 @@ from codesign import plan as plans
 from codesign._version import __version__
 from codesign.config import RunConfig
 from codesign.errors import WorkerError
-from codesign.store import DB_NAME, RunStore, StoreError, folder_lock
+from codesign.store import DB_NAME, RunStore, StoreError, check_free, folder_lock
 
 FORMAT = "codesign-study/1"
 PLAN_FILE = "plan.toml"
@@ -68,14 +68,7 @@ def run_work(cfg: RunConfig, reeval: plans.Reevaluation | None) -> Work:
 # ---------------------------------------------------------------------------- folder
 def check_new(folder: str | Path) -> None:
     """Raise :class:`StoreError` unless ``folder`` is free for a new study (absent or empty)."""
-    folder = Path(folder)
-    if folder.exists() and (not folder.is_dir() or any(folder.iterdir())):
-        if (folder / PLAN_FILE).exists():
-            raise StoreError(
-                f"{folder} already holds a study; continue it with `codesign study resume "
-                f"{folder}`"
-            )
-        raise StoreError(f"{folder} exists and is not empty; choose a new --out folder")
+    check_free(Path(folder), PLAN_FILE, "study", "codesign study resume")
 
 
 def create(folder: str | Path, plan: plans.StudyPlan) -> Path:
