@@ -142,3 +142,28 @@ def test_the_reduced_adacontrol_plan_is_the_reduced_studys_paper_rule_adacontrol
         name for name, cfg in reduced.items()
         if cfg.schedule == "adacontrol" and cfg.mi_rule == "paper" and cfg.r_thr == 1.1
     )  # fmt: skip
+
+
+def test_the_paper_scale_tasks_plan_is_issue_42s_runs_in_task_order():
+    """The paper-scale study kept as a pack: per task AdaControl under the learners rule,
+    fixed:500 and (Pusher, BridgeWalker) AdaControl under the paper's rule, each the paper
+    preset at 100 bodies and seed 0, as `codesign run` makes it; the top 5 % re-evaluated
+    with 3000 iterations; cells in the order Carrier, Pusher, BridgeWalker."""
+    from codesign import plan as plans
+    from codesign.config import RunConfig, preset
+
+    plan = plans.load(ROOT / "docs" / "reproduction" / "paper-scale-tasks.toml")
+    assert plan.reevaluate == plans.Reevaluation(iterations=3000, top=0.05)
+    expected = [
+        ("Carrier-v0", "adacontrol", "learners"),
+        ("Carrier-v0", "fixed:500", None),
+        *[(task, *kind) for task in ("Pusher-v0", "BridgeWalker-v0")
+          for kind in (("adacontrol", "learners"), ("adacontrol", "paper"), ("fixed:500", None))],
+    ]  # fmt: skip
+    cells = plan.cells()
+    assert len(cells) == len(expected)
+    for cell, (task, schedule, rule) in zip(cells, expected, strict=True):
+        values = {"task": task, "schedule": schedule, "budget": 100, "seed": 0}
+        if rule is not None:
+            values["mi_rule"] = rule
+        assert cell.config == RunConfig.from_mapping(values, preset("paper")).validate()

@@ -32,3 +32,14 @@ def plan_file(tmp_path_factory):
     path = tmp_path_factory.mktemp("plan") / "plan.toml"
     path.write_text(TINY_PLAN)
     return path
+
+
+@pytest.fixture(scope="session")
+def whole(plan_file, tmp_path_factory):
+    """An uninterrupted study of the tiny plan on two workers."""
+    from helpers import codesign
+
+    folder = tmp_path_factory.mktemp("study") / "whole"
+    out = codesign("study", str(plan_file), "--out", str(folder), "--workers", "2", "--quiet")
+    assert "4/4 runs finished" in out.stdout
+    return folder

@@ -81,3 +81,30 @@ TINY_RUNS = [
 def study_exports(folder: Path) -> dict[str, dict[str, str]]:
     """Every run's CSV exports, by run name."""
     return {run.name: exports(run) for run in sorted((folder / "runs").iterdir())}
+
+
+def kill_study_mid_way(plan_file: Path, folder: Path) -> None:
+    """Start a study of ``plan_file`` on two workers and kill -9 it once a run has committed
+    its first generation, while the others are mid-way."""
+    import os
+    import signal
+    import time
+
+    proc = subprocess.Popen(
+        [*command(), "study", str(plan_file), "--out", str(folder), "--workers", "2",
+         "--log", "plain"],
+        stderr=subprocess.PIPE,
+        stdout=subprocess.DEVNULL,
+        text=True,
+    )  # fmt: skip
+    seen = []
+    with proc:
+        for line in proc.stderr:
+            seen.append(line)
+            if "generation 0:" in line:
+                break
+        else:
+            raise AssertionError("the study ended before the kill point:\n" + "".join(seen))
+        time.sleep(0.5)
+        os.kill(proc.pid, signal.SIGKILL)
+        proc.wait()

@@ -2,29 +2,23 @@
 ordinary run folder equal to the same run alone, kill -9 of the study process and resume,
 ``show``, ``report``, ``--dry-run``, ``--write-plan`` and bad input."""
 
-import os
-import signal
-import subprocess
 import sys
-import time
 import tomllib
 
 import pytest
 from click.testing import CliRunner
-from helpers import TINY_PLAN, TINY_RUNS, codesign, command, exports, study_exports
+from helpers import (
+    TINY_PLAN,
+    TINY_RUNS,
+    codesign,
+    exports,
+    kill_study_mid_way,
+    study_exports,
+)
 
 from codesign import plan as plans
 from codesign import study as studies
 from codesign.cli import main
-
-
-@pytest.fixture(scope="module")
-def whole(plan_file, tmp_path_factory):
-    """An uninterrupted study of the tiny plan on two workers."""
-    folder = tmp_path_factory.mktemp("study") / "whole"
-    out = codesign("study", str(plan_file), "--out", str(folder), "--workers", "2", "--quiet")
-    assert "4/4 runs finished" in out.stdout
-    return folder
 
 
 def test_every_cell_is_an_ordinary_finished_run(whole):
@@ -61,33 +55,7 @@ def test_kill_9_of_the_study_then_resume_gives_the_uninterrupted_exports(
     plan_file, whole, tmp_path
 ):
     folder = tmp_path / "killed"
-    proc = subprocess.Popen(
-        [
-            *command(),
-            "study",
-            str(plan_file),
-            "--out",
-            str(folder),
-            "--workers",
-            "2",
-            "--log",
-            "plain",
-        ],
-        stderr=subprocess.PIPE,
-        stdout=subprocess.DEVNULL,
-        text=True,
-    )
-    seen = []
-    with proc:
-        for line in proc.stderr:
-            seen.append(line)
-            if "generation 0:" in line:  # a run has committed a generation, others are mid-way
-                break
-        else:
-            raise AssertionError("the study ended before the kill point:\n" + "".join(seen))
-        time.sleep(0.5)
-        os.kill(proc.pid, signal.SIGKILL)
-        proc.wait()
+    kill_study_mid_way(plan_file, folder)
     states = {s.name: s.state for s in studies.statuses(folder)}
     assert "finished" not in states.values() or len(set(states.values())) > 1
     out = codesign("study", "resume", str(folder), "--workers", "1", "--quiet")

@@ -456,6 +456,8 @@ def study() -> None:
     codesign study PLAN.toml --out DIR     start (or --plan paper|reduced)
     codesign study resume DIR              continue after a crash or kill -9
     codesign study show DIR                a table of the runs and the study's progress
+    codesign study pack DIR FILE [--slim]  one checked archive, to move or keep
+    codesign study unpack FILE DIR         back into a folder, on any machine
     """
 
 
@@ -642,6 +644,51 @@ def study_show(folder) -> None:
         show_study(folder, _wide_console())
     except EXPECTED as exc:
         _fail(exc)
+
+
+@study.command("pack")
+@click.argument("folder", type=click.Path(file_okay=False))
+@click.argument("file", type=click.Path(dir_okay=False))
+@click.option("--slim", is_flag=True, help="Keep only the controllers that resuming reads.")
+@click.option("--force", is_flag=True, help="Replace FILE if it is an earlier pack.")
+def study_pack(folder, file, slim, force) -> None:
+    """Write a study (or a run folder) as one checked archive FILE that `study unpack` turns
+    back into a folder on any machine; the same folder gives the same bytes. It can be packed
+    while it runs."""
+    from codesign import pack as packs
+
+    try:
+        summary = packs.pack(folder, file, slim=slim, force=force)
+    except (*EXPECTED, OSError) as exc:
+        _fail(exc)
+    left = f", {summary.controllers_left_out} left out (slim)" if summary.slim else ""
+    click.echo(
+        f"packed {summary.kind} {folder}: {summary.files} files, "
+        f"{summary.size / 1e6:.1f} MB -> {Path(file).stat().st_size / 1e6:.1f} MB; "
+        f"{summary.controllers_kept} controllers kept{left} -> {file}"
+    )
+
+
+@study.command("unpack")
+@click.argument("file", type=click.Path(dir_okay=False))
+@click.argument("folder", type=click.Path(file_okay=False))
+def study_unpack(file, folder) -> None:
+    """Check a pack against its manifest and write it as FOLDER (new or empty), ready for
+    `study show`, `study resume`, `report` and `export` (or `resume` for a run)."""
+    from codesign import pack as packs
+
+    try:
+        summary, manifest = packs.unpack(file, folder)
+    except (*EXPECTED, OSError) as exc:
+        _fail(exc)
+    made = f"packed by codesign {manifest.get('packages', {}).get('codesign', '?')}"
+    if summary.commit:
+        made += f" at {summary.commit}"
+    again = "codesign study resume" if summary.kind == "study" else "codesign resume"
+    click.echo(
+        f"unpacked {summary.kind} -> {folder}: {summary.files} files checked "
+        f"({'slim' if summary.slim else 'full'}, {made}); continue with `{again} {folder}`"
+    )
 
 
 @main.command()

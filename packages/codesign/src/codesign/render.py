@@ -61,6 +61,12 @@ def animate(folder, body: int | None, iterations: int | None, out, every: int = 
         if body not in bodies:
             raise StoreError(f"no body {body} in {store.folder}")
         kind, path, budget = controller_for(store, body, iterations)
+        if not path.is_file():
+            raise StoreError(
+                f"body {body}'s {kind} controller ({path.name}) is not in {store.folder}: a "
+                "slim pack keeps only the controllers resuming reads; render from the full "
+                "folder or a full pack"
+            )
         state = _load(path.read_bytes())
     grid = bodies[body]["grid"]
     ppo = ppo_config(cfg.eval_interval)

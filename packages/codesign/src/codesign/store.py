@@ -140,6 +140,33 @@ def folder_lock(folder: Path):
     return file
 
 
+def resume_controllers(conn: sqlite3.Connection) -> set[str]:
+    """File names (under ``controllers/``) of the committed controllers that resuming the run
+    may read: those a later training step can train on. A run controller is read again only
+    while the run is unfinished, its body can still take part in a generation (it survived
+    the last committed generation, or belongs to the generation in progress: no evaluation
+    yet; searches never bring back a body they discarded, each keeps the hashes it has seen),
+    and it stands below the most iterations the schedule trains a body to. A re-evaluation
+    controller is read until its body's re-evaluation row is committed. Everything else is
+    history: curves, episodes and fits are in the database."""
+    meta = dict(conn.execute("SELECT key, value FROM meta").fetchall())
+    keep: set[str] = set()
+    if meta.get("finished") != "1":
+        most = RunConfig.from_mapping(json.loads(meta["config"])).training_range()[1]
+        last = conn.execute(
+            "SELECT survivors FROM generations ORDER BY generation DESC LIMIT 1"
+        ).fetchone()
+        survivors = set(json.loads(last[0])) if last else set()
+        evaluated = {b for (b,) in conn.execute("SELECT DISTINCT body_id FROM evaluations")}
+        rows = conn.execute("SELECT body_id, budget, file FROM controllers WHERE kind = 'run'")
+        keep |= {f for b, budget, f in rows
+                 if budget < most and (b in survivors or b not in evaluated)}  # fmt: skip
+    done = {b for (b,) in conn.execute("SELECT body_id FROM reevaluations")}
+    rows = conn.execute("SELECT body_id, file FROM controllers WHERE kind = 'reeval'")
+    keep |= {f for b, f in rows if b not in done}
+    return keep
+
+
 class RunStore:
     """Read and write one run folder. Create with :meth:`create`, open with :meth:`open`."""
 
