@@ -62,3 +62,26 @@ def test_worker_processes_run_single_threaded_pools():
         assert executor.thread_counts() == [{"numba": 1, "torch": 1}] * 2
     finally:
         executor.close()
+
+
+def test_codesigns_envs_truncate_at_every_tasks_registered_length():
+    """Training, evaluation and render envs (``task_envs``) end episodes where EvoGym's
+    registration does: 300 to 1000 steps by task, not one length for all."""
+    import voxelgym
+    from codesign.training import task_envs
+
+    for name, spec in sorted(voxelgym.TASKS.items()):
+        for copies in (4, 1):
+            env = task_envs(name, [BODIES[0]], copies, action_shift=True)
+            assert env.episode_limits.tolist() == [spec.max_episode_steps] * copies, name
+
+
+def test_an_evaluation_episode_runs_to_a_short_tasks_registered_length():
+    import dataclasses
+
+    import voxelgym
+
+    short = dataclasses.replace(job([0], target=0), task="Thrower-v0")
+    (result,) = run_segment(short)
+    assert voxelgym.task("Thrower-v0").max_episode_steps == 300
+    assert result["episode"]["steps"] == 300

@@ -175,3 +175,37 @@ def test_mixed_tasks_with_random_resets_equal_single_envs():
             np.testing.assert_array_equal(obs[i, : ours.obs_dims[i]], o)
             assert (rew[i], term[i], trunc[i]) == (r, te, tr)
     assert len(layouts) > 1  # the package really moved between episodes
+
+
+def test_each_env_truncates_at_its_tasks_registered_length_unless_told():
+    """EvoGym registers 300 to 1000 steps per task: a vector env of mixed tasks keeps each
+    env's own limit by default, and ``max_episode_steps`` sets one for all."""
+    tasks = ["Lifter-v0", "Climber-v0", "Walker-v0", "Hurdler-v0"]
+    bodies = [BODIES[1]] * len(tasks)
+    mixed = voxelgym.VoxelVectorEnv(bodies, tasks)
+    registered = [voxelgym.task(t).max_episode_steps for t in tasks]
+    assert registered == [300, 400, 500, 1000]
+    np.testing.assert_array_equal(mixed.episode_limits, registered)
+    forced = voxelgym.VoxelVectorEnv(bodies, tasks, max_episode_steps=7)
+    np.testing.assert_array_equal(forced.episode_limits, [7] * len(tasks))
+    for name in sorted(voxelgym.TASKS):
+        env = voxelgym.VoxelVectorEnv([BODIES[1]], name)
+        assert env.episode_limits.tolist() == [gym.spec(voxelgym.env_id(name)).max_episode_steps]
+
+
+def test_a_short_task_truncates_at_its_registered_length_as_the_single_env():
+    task, body = "Lifter-v0", BODIES[1]
+    ours = voxelgym.VoxelVectorEnv([body], task)
+    single = gym.make(voxelgym.env_id(task), body=body)
+    ours.reset(seed=0)
+    single.reset(seed=0)
+    action = np.ones((1, ours.single_action_space.shape[0]))
+    for step in range(1, 301):
+        mine = ours.step(action)
+        theirs = single.step(action[0])
+        assert bool(mine[3][0]) == bool(theirs[3]), step
+        assert bool(mine[2][0]) == bool(theirs[2]), step
+        if mine[2][0]:
+            pytest.fail(f"{task} terminated at step {step}; the test needs a steady body")
+    assert mine[3][0]
+    assert step == voxelgym.task(task).max_episode_steps

@@ -89,6 +89,30 @@ def evaluation_episode(
     ]
 
 
+def task_envs(
+    task: str,
+    bodies: list[np.ndarray],
+    copies: int,
+    action_shift: bool,
+    render_mode: str | None = None,
+):
+    """The vector env codesign trains, evaluates and renders in: ``copies`` envs of each body
+    (body-major), truncation at the task's registered episode
+    length, and one padded shape per task whatever the bodies, so that a body trains bit for
+    bit the same whichever bodies share its batch."""
+    import voxelgym
+
+    pad = voxelgym.max_dims(task, np.asarray(bodies[0]).shape)
+    return voxelgym.VoxelVectorEnv(
+        [b for b in bodies for _ in range(copies)],
+        task,
+        max_episode_steps=voxelgym.task(task).max_episode_steps,
+        action_shift=action_shift,
+        pad_to=pad,
+        render_mode=render_mode,
+    )
+
+
 def run_segment(job: SegmentJob, progress: Callable[[int], None] | None = None) -> list[dict]:
     """Train one segment; ``progress(iterations_done)`` after every PPO iteration. It trains
     on one numba and one torch thread wherever it runs, as in a worker, so its results never
@@ -99,22 +123,10 @@ def run_segment(job: SegmentJob, progress: Callable[[int], None] | None = None) 
 
 def _train_segment(job: SegmentJob, progress: Callable[[int], None] | None) -> list[dict]:
     import ppo_lite as pl
-    import voxelgym
 
     cfg = ppo_config(**job.ppo)
-    E = cfg.num_envs
-    # One padded shape per task, whatever the shard holds: a body then trains bit for bit the
-    # same whichever bodies share its batch.
-    pad = voxelgym.max_dims(job.task, np.asarray(job.bodies[0]).shape)
-    env = voxelgym.VoxelVectorEnv(
-        [b for b in job.bodies for _ in range(E)],
-        job.task,
-        action_shift=cfg.action_shift,
-        pad_to=pad,
-    )
-    eval_env = voxelgym.VoxelVectorEnv(
-        job.bodies, job.task, action_shift=cfg.action_shift, pad_to=pad
-    )
+    env = task_envs(job.task, job.bodies, cfg.num_envs, cfg.action_shift)
+    eval_env = task_envs(job.task, job.bodies, 1, cfg.action_shift)
     K = len(job.ids)
     trainer = pl.PopulationTrainer(env, eval_env, K, cfg, seeds=job.seeds, keys=job.keys)
     loaded = [s is not None for s in job.states]

@@ -26,7 +26,9 @@ class VoxelVectorEnv(VectorEnv):
         bodies: One body grid per env.
         tasks: A bare task id for all envs (``"Carrier-v0"``) or one per env.
         connections: ``None`` (full connectivity) or one connection list (or None) per env.
-        max_episode_steps: Truncation limit, as the registered single envs (500).
+        max_episode_steps: Truncation limit of every env; ``None`` (the default): each env's
+            task's registered limit (``voxelgym.task(id).max_episode_steps``, EvoGym's
+            registration: 300 to 1000 steps), as the registered single envs.
         action_shift: The v1 "+1" action convention (see the single envs).
         render_mode: ``"rgb_array"`` for :meth:`render`.
         pad_to: ``(obs_size, action_size)`` to pad to instead of the largest env (e.g.
@@ -50,7 +52,7 @@ class VoxelVectorEnv(VectorEnv):
         bodies: Sequence[ArrayLike],
         tasks: str | Sequence[str] = "Walker-v0",
         connections: Sequence[ArrayLike | None] | None = None,
-        max_episode_steps: int = 500,
+        max_episode_steps: int | None = None,
         action_shift: bool = False,
         render_mode: str | None = None,
         pad_to: tuple[int, int] | None = None,
@@ -65,9 +67,14 @@ class VoxelVectorEnv(VectorEnv):
         conns = [None] * n if connections is None else list(connections)
         if len(conns) != n:
             raise ValueError(f"got {n} bodies but {len(conns)} connection lists")
-        if max_episode_steps <= 0:
+        if max_episode_steps is not None and max_episode_steps <= 0:
             raise ValueError(f"max_episode_steps must be > 0, got {max_episode_steps}")
         self.specs = [ts.task(t) for t in names]
+        self.episode_limits = np.array(
+            [s.max_episode_steps if max_episode_steps is None else max_episode_steps
+             for s in self.specs],
+            dtype=np.int64,
+        )  # fmt: skip
         self.bodies = [np.asarray(b) for b in bodies]
         self.connections = conns
         self._layouts = [
@@ -81,7 +88,6 @@ class VoxelVectorEnv(VectorEnv):
         self.programs = _tasks.Programs(self.sim, self.specs)
         self.runtimes = [_tasks.EnvTask(s, self.programs, i) for i, s in enumerate(self.specs)]
         self.num_envs = n
-        self.max_episode_steps = int(max_episode_steps)
         self.action_shift = bool(action_shift)
         self.render_mode = render_mode
         self.obs_dims = self.programs.obs_dims.copy()
@@ -209,9 +215,8 @@ class VoxelVectorEnv(VectorEnv):
             rewards[i], terminated[i] = rt.outcome(self._measures[i], after, bool(unstable[i]))
             self._measures[i] = after
         self._elapsed[stepping] += 1
-        truncated[stepping] = (self._elapsed[stepping] >= self.max_episode_steps) & ~terminated[
-            stepping
-        ]
+        over = self._elapsed[stepping] >= self.episode_limits[stepping]
+        truncated[stepping] = over & ~terminated[stepping]
         self._needs_reset = terminated | truncated
         return self._obs.astype(np.float32), rewards, terminated, truncated, self._infos(unstable)
 
