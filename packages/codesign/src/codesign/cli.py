@@ -463,6 +463,13 @@ def study() -> None:
 
 def _backend_options(f):
     f = click.option(
+        "--segment-cache/--no-segment-cache",
+        default=True,
+        show_default=True,
+        help="Read back member-segments another run of the study already trained (DIR/cache/; "
+        "same results, less training).",
+    )(f)
+    f = click.option(
         "--in-flight",
         type=click.IntRange(min=1),
         default=None,
@@ -506,7 +513,7 @@ def _study_plan(plan_file, plan_name):
 @click.option("--dry-run", is_flag=True, help="Print the runs and the work they need; run none.")
 @_backend_options
 def study_start(plan_file, plan_name, out, write_plan, dry_run, backend, address, in_flight,
-                workers, quiet, log) -> None:  # fmt: skip
+                segment_cache, workers, quiet, log) -> None:  # fmt: skip
     """Start a study from a plan."""
     from codesign import plan as plans
     from codesign import study as studies
@@ -529,7 +536,7 @@ def study_start(plan_file, plan_name, out, write_plan, dry_run, backend, address
         _fail(exc)
     with pool:
         studies.create(out, plan)
-        _run_study(out, pool, in_flight, quiet, log)
+        _run_study(out, pool, in_flight, segment_cache, quiet, log)
 
 
 def _pool(backend, workers, address):
@@ -585,7 +592,7 @@ def _print_estimate(plan, workers, quiet, statuses=None) -> float:
     return seconds
 
 
-def _run_study(folder, pool, in_flight, quiet, log) -> None:
+def _run_study(folder, pool, in_flight, segment_cache, quiet, log) -> None:
     from codesign import study as studies
     from codesign.study_progress import study_reporter
 
@@ -594,7 +601,7 @@ def _run_study(folder, pool, in_flight, quiet, log) -> None:
     _print_estimate(plan, pool.workers, quiet=True)
     reporter = study_reporter("quiet" if quiet else log)
     try:
-        summary = studies.execute(folder, pool, reporter, in_flight)
+        summary = studies.execute(folder, pool, reporter, in_flight, segment_cache)
     except EXPECTED as exc:
         _fail(exc)
     except KeyboardInterrupt:
@@ -610,6 +617,13 @@ def _run_study(folder, pool, in_flight, quiet, log) -> None:
         + (f", {len(summary.failures)} failed" if summary.failures else "")
         + f" (codesign study show {folder}; codesign report {folder})"
     )
+    if summary.cache is not None and summary.cache.hits + summary.cache.misses:
+        cache = summary.cache
+        share = cache.iterations_served / (cache.iterations_served + cache.iterations_trained)
+        click.echo(
+            f"segment cache: {cache.hits:,} member-segments read back, {cache.misses:,} trained; "
+            f"{cache.iterations_served:,} body-iterations not trained again ({share:.0%})"
+        )
     for name, message in summary.failures.items():
         click.echo(f"  {name}: {message}", err=True)
     if summary.failures:
@@ -619,7 +633,8 @@ def _run_study(folder, pool, in_flight, quiet, log) -> None:
 @study.command("resume")
 @click.argument("folder", type=click.Path(file_okay=False))
 @_backend_options
-def study_resume(folder, backend, address, in_flight, workers, quiet, log) -> None:
+def study_resume(folder, backend, address, in_flight, segment_cache, workers, quiet,
+                 log) -> None:  # fmt: skip
     """Continue a study (after a crash, Ctrl-C or kill -9) with its stored plan; any backend
     and any number of workers give the same results."""
     from codesign import study as studies
@@ -630,7 +645,7 @@ def study_resume(folder, backend, address, in_flight, workers, quiet, log) -> No
     except EXPECTED as exc:
         _fail(exc)
     with pool:
-        _run_study(folder, pool, in_flight, quiet, log)
+        _run_study(folder, pool, in_flight, segment_cache, quiet, log)
 
 
 @study.command("show")

@@ -26,6 +26,7 @@ from codesign import plan as plans
 from codesign._version import __version__
 from codesign.config import RunConfig
 from codesign.errors import WorkerError
+from codesign.segcache import CACHE_DIR, CachedExecutor, CacheStats, SegmentCache
 from codesign.store import DB_NAME, RunStore, StoreError, check_free, folder_lock
 
 FORMAT = "codesign-study/1"
@@ -218,16 +219,20 @@ class StudySummary:
     folder: str
     runs: list[RunStatus]
     failures: dict[str, str]
+    cache: CacheStats | None = None  # the segment cache's counters, over every session
 
 
-def _run_cell(folder: Path, index: int, cell: plans.Cell, plan, pool, reporter) -> None:
-    """Bring one run (and its re-evaluation) to the end on the shared pool."""
+def _run_cell(folder: Path, index: int, cell: plans.Cell, plan, pool, reporter, cache) -> None:
+    """Bring one run (and its re-evaluation) to the end on the shared pool, through the
+    study's segment cache if it has one."""
     from codesign import run as runner
 
     run = folder / RUNS / cell.name
     if run.exists() and not _has_committed_config(run):
         shutil.rmtree(run)  # created but killed before its first commit: nothing to keep
     client = pool.client(index)
+    if cache is not None:
+        client = CachedExecutor(client, cache)
     progress = reporter.for_run(cell.name, cell.config)
     if not run.exists():
         runner.start(run, cell.config, pool.workers, progress, pool=client)
@@ -250,15 +255,20 @@ def _run_cell(folder: Path, index: int, cell: plans.Cell, plan, pool, reporter) 
             )
 
 
-def execute(folder: str | Path, pool, reporter, in_flight: int | None = None) -> StudySummary:
+def execute(
+    folder: str | Path, pool, reporter, in_flight: int | None = None, segment_cache: bool = True
+) -> StudySummary:
     """Run every unfinished run of a study folder to the end on ``pool``.
 
     At most ``in_flight`` runs are open at once (default: twice the pool's workers, at least
     two) so that memory stays bounded while the pool always finds work. A failing run is
-    recorded (its traceback in its ``errors.log`` or the study's) and the others go on."""
+    recorded (its traceback in its ``errors.log`` or the study's) and the others go on. With
+    ``segment_cache`` a member-segment that another run already trained is read back from
+    ``cache/`` (:mod:`codesign.segcache`): the same results, less training."""
     folder = Path(folder)
     plan = load(folder)
     lock = _StudyLock(folder)
+    cache = SegmentCache(folder / CACHE_DIR) if segment_cache else None
     try:
         cells = plan.cells()
         before = [run_status(folder, cell, plan) for cell in cells]
@@ -268,7 +278,7 @@ def execute(folder: str | Path, pool, reporter, in_flight: int | None = None) ->
 
         def work(index: int, cell: plans.Cell) -> None:
             try:
-                _run_cell(folder, index, cell, plan, pool, reporter)
+                _run_cell(folder, index, cell, plan, pool, reporter, cache)
             except (StoreError, WorkerError, ValueError) as exc:
                 with guard:
                     failures[cell.name] = str(exc)
@@ -289,7 +299,7 @@ def execute(folder: str | Path, pool, reporter, in_flight: int | None = None) ->
             for future in [threads.submit(work, i, c) for i, c in todo]:
                 future.result()
         after = [run_status(folder, cell, plan) for cell in cells]
-        return StudySummary(str(folder), after, failures)
+        return StudySummary(str(folder), after, failures, None if cache is None else cache.stats)
     finally:
         reporter.close()
         lock.release()
