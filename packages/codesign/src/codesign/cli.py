@@ -166,6 +166,11 @@ def _registry_options() -> list[click.Option]:
     "doctor` lists them).",
 )
 @click.option(
+    "--task-module",
+    help="A module that registers your own tasks (voxelgym.add_task): an importable name or "
+    "a path to a .py file; every process of the run imports it.",
+)
+@click.option(
     "--budget", type=int, help="Distinct bodies to evaluate (initial population included)."
 )
 @click.option("--population", type=int, help="Bodies per generation.")
@@ -218,6 +223,10 @@ def run(config_file, preset_name, out, workers, quiet, log, **options) -> None:
         given = {k: v for k, v in options.items() if v is not None}  # options named as fields
         if "task" in given:
             given["task"] = normalise_task(given["task"])
+        if given.get("task_module"):
+            from codesign.tasks import resolve
+
+            given["task_module"] = resolve(given["task_module"])
         cfg = RunConfig.from_mapping(given, cfg).validate()
         folder = Path(out or f"runs/{cfg.task}-{cfg.schedule.replace(':', '-')}-seed{cfg.seed}")
         RunStore.check_new(folder)  # before the engine compiles: a bad --out fails at once
@@ -552,11 +561,13 @@ def _print_estimate(plan, workers, quiet, statuses=None) -> float:
     from codesign.study_progress import count, hours
 
     cells = plan.cells()
-    tasks = sorted({c.config.task for c in cells})
+    modules = {c.config.task: c.config.task_module for c in cells}
+    tasks = sorted(modules)
     per_task = {}
     for task in tasks:
         per_task[task] = tp.throughput(
             task,
+            task_module=modules[task],
             on_measure=lambda t: click.echo(
                 f"measuring this machine's training speed on {t} (the first time also compiles"
                 " the engine, about two minutes)...",

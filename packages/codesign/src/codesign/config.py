@@ -27,7 +27,11 @@ class RunConfig:
     """Settings of one co-design run; the defaults are the paper's (AdaControl, Carrier-v0)."""
 
     task: str = "Carrier-v0"
-    """EvoGym task name (bare, e.g. ``Carrier-v0``)."""
+    """EvoGym task name (bare, e.g. ``Carrier-v0``), or one a task module registers."""
+    task_module: str = ""
+    """A module that registers tasks when imported (``voxelgym.add_task``): an importable
+    name or an absolute path to a ``.py`` file, imported by every process that touches the
+    run (:mod:`codesign.tasks`); empty: voxelgym's own tasks (and installed packages')."""
     schedule: str = "adacontrol"
     """A registered schedule (:mod:`codesign.schedules`): ``adacontrol``, ``fixed:<C>``,
     ``fitcontrol:<delta>``."""
@@ -99,7 +103,11 @@ class RunConfig:
 
     def validate(self) -> RunConfig:
         """Raise :class:`ConfigError` naming the first bad setting; return self."""
-        check_task(self.task)
+        if self.task_module:
+            from codesign.tasks import import_module
+
+            import_module(self.task_module)  # registers its tasks before the lookup
+        check_task(self.task, self.task_module)
         parse_schedule(self.schedule)
         checks = [
             (self.population >= 1, f"population must be >= 1, got {self.population}"),
@@ -182,13 +190,15 @@ def task_ids() -> tuple[str, ...]:
     return tuple(voxelgym.TASKS)
 
 
-def check_task(name: str) -> None:
+def check_task(name: str, module: str = "") -> None:
     """A ConfigError naming the closest known tasks unless ``name`` is a registered task."""
     import voxelgym
 
     try:
         spec = voxelgym.task(name)
     except ValueError as exc:
+        if module:
+            raise ConfigError(f"task module {module} does not define {name!r}: {exc}") from None
         raise ConfigError(str(exc)) from None
     if spec.id != name:  # an alias (WingspanMaximizer-v0): store the registry's own id
         raise ConfigError(f"task {name!r} is an alias of {spec.id!r}; use {spec.id}")
@@ -239,4 +249,8 @@ def load_toml(path: str | Path, base: RunConfig) -> RunConfig:
         raise ConfigError(f"config file {path} is not valid TOML: {exc}") from None
     if "preset" in values:
         base = preset(str(values.pop("preset")))
+    if values.get("task_module"):
+        from codesign.tasks import resolve
+
+        values["task_module"] = resolve(str(values["task_module"]), Path(path).parent)
     return RunConfig.from_mapping(values, base)

@@ -87,6 +87,7 @@ class StoredTrainer:
                     start=start,
                     target=target,
                     ppo={"eval_interval": cfg.eval_interval},
+                    task_module=cfg.task_module,
                 )
             )
         sizes = [len(j.ids) for j in jobs]

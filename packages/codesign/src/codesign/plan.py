@@ -8,6 +8,7 @@ says its settings: task, schedule, every other setting that differs from the bas
 
 from __future__ import annotations
 
+import dataclasses
 import itertools
 import math
 import tomllib
@@ -84,7 +85,9 @@ class StudyPlan:
         return order
 
 
-def _value_text(value: Any) -> str:
+def _value_text(value: Any, name: str = "") -> str:
+    if name == "task_module":  # a path or a dotted name: its last part
+        return Path(str(value)).stem.rsplit(".", 1)[-1]
     if isinstance(value, float):
         return f"{value:g}" if float(f"{value:g}") == value else repr(value)
     return str(value).replace(":", "")
@@ -99,7 +102,7 @@ def cell_name(cfg: RunConfig, base: RunConfig) -> str:
             continue
         value = getattr(cfg, name)
         if value != getattr(base, name):
-            parts.append(f"{name}{_value_text(value)}")
+            parts.append(f"{name}{_value_text(value, name)}")
     parts.append(f"seed{cfg.seed}")
     return "-".join(parts)
 
@@ -110,8 +113,11 @@ def _scalar(where: str, key: str, value: Any) -> Any:
     return value
 
 
-def from_mapping(data: dict[str, Any], source: str = "plan") -> StudyPlan:
-    """A plan from parsed TOML; every problem is one :class:`ConfigError` naming it."""
+def from_mapping(
+    data: dict[str, Any], source: str = "plan", folder: Path | None = None
+) -> StudyPlan:
+    """A plan from parsed TOML; every problem is one :class:`ConfigError` naming it.
+    ``task_module`` paths are relative to ``folder`` (the plan file's) when it is given."""
     unknown = sorted(set(data) - set(PLAN_KEYS))
     if unknown:
         raise ConfigError(
@@ -170,6 +176,8 @@ def from_mapping(data: dict[str, Any], source: str = "plan") -> StudyPlan:
     if unknown:
         raise ConfigError(f"{source}: [study] has unknown key(s) {', '.join(unknown)}")
     plan = StudyPlan(dict(base), tuple(grids), reeval, str(study.get("name", "study")))
+    if folder is not None:
+        plan = _resolve_task_modules(plan, folder)
     plan.cells()  # every cell must be a valid run before anything starts
     return plan
 
@@ -185,7 +193,23 @@ def load(path: str | Path) -> StudyPlan:
         raise ConfigError(f"plan file {path} is a folder") from None
     except tomllib.TOMLDecodeError as exc:
         raise ConfigError(f"plan file {path} is not valid TOML: {exc}") from None
-    return from_mapping(data, str(path))
+    return from_mapping(data, str(path), Path(path).parent)
+
+
+def _resolve_task_modules(plan: StudyPlan, folder: Path) -> StudyPlan:
+    """A plan's ``task_module`` values as runs store them: paths relative to the plan's
+    folder made absolute (:func:`codesign.tasks.resolve`)."""
+    from codesign.tasks import resolve
+
+    def fix(value):
+        return resolve(str(value), folder) if value else value
+
+    base = dict(plan.base)
+    if "task_module" in base:
+        base["task_module"] = fix(base["task_module"])
+    grids = tuple({k: tuple(fix(v) for v in vs) if k == "task_module" else vs
+                   for k, vs in grid.items()} for grid in plan.grids)  # fmt: skip
+    return dataclasses.replace(plan, base=base, grids=grids)
 
 
 def _toml_value(value: Any) -> str:

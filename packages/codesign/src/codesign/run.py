@@ -14,6 +14,7 @@ from contextlib import contextmanager
 from dataclasses import dataclass
 
 import learncurve as lc
+from codesign import tasks
 from codesign._version import __version__
 from codesign.components import build_population, build_schedule, preflight
 from codesign.config import ConfigError, RunConfig
@@ -56,9 +57,22 @@ def start(folder, config: RunConfig, workers: int, reporter, pool=None) -> RunSu
     return _execute(store, workers, reporter, resumed=False, pool=pool)
 
 
+def check_task_unchanged(store: RunStore) -> None:
+    """A run of a task module's task goes on only with the definition it started with."""
+    cfg = store.config
+    if cfg.task_module:
+        try:
+            tasks.check_unchanged(store.meta("task_fingerprint"), cfg.task, cfg.task_module,
+                                  store.folder)  # fmt: skip
+        except StoreError:
+            store.close()
+            raise
+
+
 def resume(folder, workers: int, reporter, pool=None) -> RunSummary:
     """Continue a run folder (killed at any moment) with its stored config."""
     store = RunStore.open(folder)
+    check_task_unchanged(store)
     if store.meta("finished") != "1":
         try:
             preflight(store.config)
@@ -167,6 +181,7 @@ def reevaluate(
     """Retrain chosen bodies from scratch for ``iterations`` (strong control) and store their
     fitness, fitted true potential A and MI alpha; resumable like a run."""
     store = RunStore.open(folder)
+    check_task_unchanged(store)
     store.lock()
     try:
         store.remove_orphan_files()

@@ -56,6 +56,14 @@ def code_fingerprint() -> str:
     return digest.hexdigest()
 
 
+@functools.cache
+def _task_definition(task_id: str) -> str:
+    """A task module's task as it is defined now (its code is not in the code fingerprint)."""
+    from codesign.tasks import fingerprint_text
+
+    return fingerprint_text(task_id)
+
+
 def member_key(job: SegmentJob, k: int) -> str:
     """The cache key of member ``k`` of ``job``: every input its result depends on."""
     state = job.states[k]
@@ -69,6 +77,7 @@ def member_key(job: SegmentJob, k: int) -> str:
         "target": int(job.target),
         "ppo": job.ppo,
         "code": code_fingerprint(),
+        "task_definition": _task_definition(job.task) if job.task_module else None,
     }
     return hashlib.sha256(json.dumps(inputs, sort_keys=True).encode()).hexdigest()
 

@@ -51,7 +51,7 @@ class Throughput:
         )
 
 
-def _measure(task: str) -> dict:
+def _measure(task: str, task_module: str = "") -> dict:
     """In a worker process: one training segment of random bodies through
     :func:`~codesign.training.run_segment`, exactly as a worker trains them, timed from its
     progress reports (the first iteration, which compiles or loads the engine, is left out;
@@ -73,6 +73,7 @@ def _measure(task: str) -> dict:
         start=-1,
         target=MEASURE_ITERATIONS,  # iterations 0..target: the first one warms up
         ppo={"eval_interval": 10**9},  # no curve point after the first iteration
+        task_module=task_module,
     )
     done_at: dict[int, float] = {}
     run_segment(job, lambda done: done_at.__setitem__(done, time.perf_counter()))
@@ -84,11 +85,11 @@ def _measure(task: str) -> dict:
     }
 
 
-def measure(task: str) -> Throughput:
+def measure(task: str, task_module: str = "") -> Throughput:
     """Measure ``task`` in a spawned single-threaded process (as a study's worker runs)."""
     ctx = mp.get_context("spawn")
     with one_thread_environment(), ctx.Pool(1) as pool:
-        values = pool.apply(_measure, (task,))
+        values = pool.apply(_measure, (task, task_module))
     return Throughput(task, measured=dt.date.today().isoformat(), **values)
 
 
@@ -108,7 +109,7 @@ def known(task: str) -> Throughput | None:
         return None
 
 
-def throughput(task: str, on_measure=None) -> Throughput:
+def throughput(task: str, on_measure=None, task_module: str = "") -> Throughput:
     """The stored measurement of ``task``, or a new one (``on_measure(task)`` is called first,
     e.g. to say that the engine may compile)."""
     found = known(task)
@@ -116,7 +117,7 @@ def throughput(task: str, on_measure=None) -> Throughput:
         return found
     if on_measure is not None:
         on_measure(task)
-    found = measure(task)
+    found = measure(task, task_module)
     data = _load_cache()
     data[task] = asdict(found)
     path = cache_path()

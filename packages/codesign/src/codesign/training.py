@@ -32,6 +32,7 @@ class SegmentJob:
     start: int
     target: int
     ppo: dict = field(default_factory=dict)
+    task_module: str = ""  # imported before the task is looked up (codesign.tasks)
 
     @property
     def iterations(self) -> int:
@@ -124,6 +125,10 @@ def run_segment(job: SegmentJob, progress: Callable[[int], None] | None = None) 
 def _train_segment(job: SegmentJob, progress: Callable[[int], None] | None) -> list[dict]:
     import ppo_lite as pl
 
+    if job.task_module:
+        from codesign.tasks import import_module
+
+        import_module(job.task_module)
     cfg = ppo_config(**job.ppo)
     env = task_envs(job.task, job.bodies, cfg.num_envs, cfg.action_shift)
     eval_env = task_envs(job.task, job.bodies, 1, cfg.action_shift)

@@ -8,7 +8,7 @@ gymnasium as ``voxelgym/<EvoGym id>`` (``voxelgym/Walker-v0``, ...) with EvoGym'
 import gymnasium as gym
 
 from voxelgym import taskspec
-from voxelgym.envs import ENV_CLASSES, VoxelEnv, env_class
+from voxelgym.envs import ENV_CLASSES, VoxelEnv
 from voxelgym.render import Camera, render_world, save_animation
 from voxelgym.taskspec import ALIASES, TASKS, Task, task
 from voxelgym.vector import VoxelVectorEnv
@@ -24,22 +24,24 @@ def _register(task_id: str, cls: type[VoxelEnv], steps: int) -> None:
         gym.register(id=env_id, entry_point=cls, max_episode_steps=steps)
 
 
+def _register_task(spec: Task) -> None:
+    _register(spec.id, ENV_CLASSES[spec.id], spec.max_episode_steps)
+
+
 def register_envs() -> None:
-    """Register every task (and alias) under the ``voxelgym/`` namespace (idempotent)."""
-    for task_id, cls in ENV_CLASSES.items():
-        _register(task_id, cls, TASKS[task_id].max_episode_steps)
+    """Register every task (and alias) under the ``voxelgym/`` namespace (idempotent): each
+    task as it is registered, the aliases now."""
+    taskspec.on_register(_register_task)
     for alias, target in ALIASES.items():
         _register(alias, ENV_CLASSES[target], TASKS[target].max_episode_steps)
 
 
 def add_task(spec: Task) -> type[VoxelEnv]:
-    """Add a task of your own: into :data:`TASKS`, as an env class, and with gymnasium as
-    ``voxelgym/<id>``; the vector env, ``max_dims`` and codesign then know it too."""
-    taskspec.register_task(spec)
-    cls = env_class(spec)
-    ENV_CLASSES[spec.id] = cls
-    _register(spec.id, cls, spec.max_episode_steps)
-    return cls
+    """Add a task of your own (:func:`voxelgym.taskspec.register_task`, the one way a task
+    becomes known) and return its env class. Other processes know it once they import the
+    module that adds it: codesign's ``--task-module``, or an entry point of the
+    ``voxelgym.tasks`` group in an installed package."""
+    return ENV_CLASSES[taskspec.register_task(spec).id]
 
 
 def task_world(task_name: str, body, connections=None, layout=None) -> list:

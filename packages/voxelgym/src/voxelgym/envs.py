@@ -178,7 +178,8 @@ def docstring(task: ts.Task) -> str:
         if task.randomised and (task.layout or task.values)
         else "Deterministic: the body at rest where the task places it."
     )  # fmt: skip
-    return f"""{task.id}: {task.summary} (EvoGym ``{task.evogym_class.split(":")[1]}``).
+    evogym = task.evogym_class.rsplit(":", 1)[-1]  # "evogym.envs.walk:WalkingFlat": the class
+    return f"""{task.id}: {task.summary} (EvoGym ``{evogym}``).
 
     ## Description
     The robot's whole body array is placed with its bottom-left cell at grid cell
@@ -228,15 +229,15 @@ def env_class(task: ts.Task) -> type[VoxelEnv]:
                                     "__module__": __name__})  # fmt: skip
 
 
-def _define_classes() -> dict[str, type[VoxelEnv]]:
-    import voxelgym.suite  # noqa: F401  (fills the task table)
-
-    out = {}
-    for task in ts.TASKS.values():
-        cls = env_class(task)
-        globals()[cls.__name__] = cls
-        out[task.id] = cls
-    return out
+ENV_CLASSES: dict[str, type[VoxelEnv]] = {}  # task id -> its env class
 
 
-ENV_CLASSES = _define_classes()
+def _add_class(task: ts.Task) -> None:
+    cls = env_class(task)
+    globals()[cls.__name__] = cls
+    ENV_CLASSES[task.id] = cls
+
+
+import voxelgym.suite  # noqa: E402, F401  (fills the task table)
+
+ts.on_register(_add_class)

@@ -12,7 +12,7 @@ from __future__ import annotations
 
 import difflib
 from collections.abc import Callable, Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, fields
 from typing import Any
 
 import numpy as np
@@ -246,14 +246,81 @@ class Task:
 
 TASKS: dict[str, Task] = {}
 ALIASES = {"WingspanMaximizer-v0": "WingspanMazimizer-v0"}  # EvoGym's id is misspelled
+ENTRY_POINT_GROUP = "voxelgym.tasks"  # installed packages' tasks, loaded on an unknown id
+_HOOKS: list[Callable[[Task], None]] = []  # what else a registration fills (envs, gymnasium)
+
+
+def _code_digest(code) -> str:
+    """SHA-256 of a code object's behaviour: bytecode, constants (nested code included) and
+    names, not its file or line numbers."""
+    import hashlib
+
+    parts = [code.co_code, repr(code.co_names).encode(), repr(code.co_varnames).encode()]
+    for const in code.co_consts:
+        parts.append(_code_digest(const).encode() if hasattr(const, "co_code")
+                     else repr(const).encode())  # fmt: skip
+    return hashlib.sha256(b"\0".join(parts)).hexdigest()
+
+
+def _value_digest(value: Any) -> str:
+    import hashlib
+
+    if callable(value) and hasattr(value, "__code__"):
+        return "code:" + _code_digest(value.__code__)
+    if isinstance(value, tuple | list):
+        return "[" + ",".join(_value_digest(v) for v in value) + "]"
+    text = repr(value)
+    return hashlib.sha256(text.encode()).hexdigest() if len(text) > 64 else text
+
+
+def fingerprint(task: Task) -> dict[str, str]:
+    """Each field of ``task`` as a short text that changes when its definition does (the
+    code of its functions, not where they are written): what a stored run compares."""
+    return {f.name: _value_digest(getattr(task, f.name)) for f in fields(task)
+            if f.compare}  # fmt: skip
 
 
 def register_task(task: Task) -> Task:
-    """Add ``task`` to :data:`TASKS` (its id must be new) and return it."""
-    if task.id in TASKS:
-        raise ValueError(f"task {task.id!r} is registered already")
+    """Make ``task`` known everywhere, the one way to do so: :data:`TASKS`, and through the
+    hooks the env modules add, its env class, ``voxelgym/<id>`` with gymnasium and (while
+    ``voxelgym.evogym`` is imported) EvoGym's plain id. Registering an equal definition again
+    (a module imported twice) is a no-op; another task under a known id is an error."""
+    known = TASKS.get(task.id)
+    if known is not None:
+        if fingerprint(known) == fingerprint(task):
+            return known
+        raise ValueError(f"task {task.id!r} is registered already, with another definition")
     TASKS[task.id] = task
+    for hook in _HOOKS:
+        hook(task)
     return task
+
+
+def on_register(hook: Callable[[Task], None]) -> None:
+    """Call ``hook(task)`` for every task registered so far and for each one after (a hook
+    given again is called on every task again, and kept once)."""
+    if hook not in _HOOKS:
+        _HOOKS.append(hook)
+    for task in list(TASKS.values()):
+        hook(task)
+
+
+_loaded_entry_points = False
+
+
+def load_entry_points() -> None:
+    """Import every installed package's tasks (entry points of :data:`ENTRY_POINT_GROUP`:
+    a module that registers its tasks, or a :class:`Task`), once per process."""
+    global _loaded_entry_points
+    if _loaded_entry_points:
+        return
+    _loaded_entry_points = True
+    from importlib.metadata import entry_points
+
+    for point in entry_points(group=ENTRY_POINT_GROUP):
+        loaded = point.load()
+        if isinstance(loaded, Task):
+            register_task(loaded)
 
 
 def task(name: str) -> Task:
@@ -263,6 +330,8 @@ def task(name: str) -> Task:
         name.split("/", 1)[1] if isinstance(name, str) and name.startswith("voxelgym/") else name
     )
     bare = ALIASES.get(bare, bare)
+    if bare not in TASKS:
+        load_entry_points()
     if bare in TASKS:
         return TASKS[bare]
     close = difflib.get_close_matches(str(bare), list(TASKS), n=3, cutoff=0.5)

@@ -202,12 +202,16 @@ class BenchmarkBase(EvoGymBase):
         )
 
 
+def _register_plain(task) -> None:
+    if task.id not in gym.registry:
+        gym.register(id=task.id, entry_point=voxelgym.ENV_CLASSES[task.id],
+                     max_episode_steps=task.max_episode_steps)  # fmt: skip
+
+
 def register_envs() -> None:
-    """Register voxelgym's tasks under EvoGym's plain ids (those not registered yet)."""
-    for task_id, cls in voxelgym.ENV_CLASSES.items():
-        if task_id not in gym.registry:
-            gym.register(id=task_id, entry_point=cls,
-                         max_episode_steps=voxelgym.TASKS[task_id].max_episode_steps)  # fmt: skip
+    """Register voxelgym's tasks under EvoGym's plain ids (those not registered yet), and
+    every task registered later as it comes."""
+    voxelgym.taskspec.on_register(_register_plain)
 
 
 register_envs()

@@ -1,0 +1,125 @@
+"""One registration path: a task added at any time is in the table, has its env class, is
+``voxelgym/<id>`` and (with ``voxelgym.evogym`` imported) EvoGym's plain id; installed
+packages' tasks load through the ``voxelgym.tasks`` entry-point group on first lookup.
+Each case runs in a fresh interpreter, so the suite's registry stays the 32 tasks."""
+
+import subprocess
+import sys
+import textwrap
+
+import pytest
+
+import voxelgym
+from voxelgym import taskspec as ts
+
+RISER = """
+import dataclasses
+
+import numpy as np
+import voxelgym
+from voxelgym import taskspec as ts
+
+
+def rise(before, after, unstable, episode):
+    return after[1] - before[1], False
+
+
+RISER = ts.Task(
+    id="{id}", summary="rise", description="The rise of the COM.", family="jump",
+    world="Walker-v0.json", robot_at=(5, 1), observation=(ts.Velocity(), ts.Relative()),
+    measures=(ts.Com(),), outcome=rise, max_episode_steps=77, evogym_class="(none)",
+)
+"""
+
+
+def run_python(code: str, path: str | None = None) -> str:
+    env = None
+    if path is not None:
+        import os
+
+        env = {**os.environ, "PYTHONPATH": path}
+    done = subprocess.run([sys.executable, "-c", textwrap.dedent(code)], capture_output=True,
+                          text=True, timeout=300, env=env)  # fmt: skip
+    assert done.returncode == 0, done.stderr
+    return done.stdout
+
+
+def test_a_task_added_after_import_is_known_everywhere():
+    out = run_python(
+        RISER.format(id="Riser-v0")
+        + """
+import gymnasium as gym
+import voxelgym.evogym.envs  # EvoGym's plain ids, before the task exists
+
+cls = voxelgym.add_task(RISER)
+assert voxelgym.TASKS["Riser-v0"] is RISER and voxelgym.ENV_CLASSES["Riser-v0"] is cls
+for name in ("voxelgym/Riser-v0", "Riser-v0"):
+    assert gym.spec(name).max_episode_steps == 77, name
+    env = gym.make(name, body=np.full((3, 3), 4))
+    env.reset(seed=0)
+assert voxelgym.add_task(RISER) is cls  # the same definition again: a no-op
+vec = voxelgym.VoxelVectorEnv([np.full((3, 3), 4)], "Riser-v0")
+assert vec.episode_limits.tolist() == [77]
+try:
+    voxelgym.add_task(dataclasses.replace(RISER, max_episode_steps=78))
+except ValueError as exc:
+    print(exc)
+"""
+    )
+    assert "registered already, with another definition" in out
+
+
+def test_the_suite_registers_through_the_same_path():
+    assert set(voxelgym.TASKS) == set(voxelgym.ENV_CLASSES)
+    import gymnasium as gym
+
+    for task_id, spec in voxelgym.TASKS.items():
+        assert gym.spec(f"voxelgym/{task_id}").max_episode_steps == spec.max_episode_steps
+
+
+def test_an_installed_packages_tasks_load_on_first_lookup(tmp_path):
+    (tmp_path / "riser_tasks.py").write_text(
+        RISER.format(id="Plugged-v0") + "\nvoxelgym.add_task(RISER)\n"
+    )
+    (tmp_path / "other_tasks.py").write_text(RISER.format(id="Given-v0"))
+    info = tmp_path / "riser_tasks-0.1.dist-info"
+    info.mkdir()
+    (info / "METADATA").write_text("Metadata-Version: 2.1\nName: riser-tasks\nVersion: 0.1\n")
+    (info / "entry_points.txt").write_text(
+        "[voxelgym.tasks]\nriser = riser_tasks\ngiven = other_tasks:RISER\n"
+    )
+    out = run_python("""
+import voxelgym
+assert "Plugged-v0" not in voxelgym.TASKS  # nothing loads before a lookup needs it
+print(voxelgym.task("Plugged-v0").max_episode_steps, voxelgym.env_id("Given-v0"))
+""", path=str(tmp_path))  # fmt: skip
+    assert out.split() == ["77", "voxelgym/Given-v0"]
+
+
+def test_the_fingerprint_follows_the_definition_not_the_function_object():
+    walker = voxelgym.task("Walker-v0")
+    same = ts.fingerprint(walker)
+    assert ts.fingerprint(walker) == same
+    exec_ns: dict = {}
+    source = "def outcome(before, after, unstable, episode):\n    return {}, False\n"
+    exec(source.format("after[0] - before[0]"), exec_ns)
+    first = exec_ns["outcome"]
+    exec(source.format("after[0] - before[0]"), exec_ns)
+    again = exec_ns["outcome"]
+    exec(source.format("after[1] - before[1]"), exec_ns)
+    other = exec_ns["outcome"]
+    import dataclasses
+
+    a, b, c = (
+        ts.fingerprint(dataclasses.replace(walker, outcome=f)) for f in (first, again, other)
+    )
+    assert a == b
+    assert a["outcome"] != c["outcome"]
+    assert {k for k in a if a[k] != c[k]} == {"outcome"}
+    longer = ts.fingerprint(dataclasses.replace(walker, max_episode_steps=501))
+    assert {k for k in same if same[k] != longer[k]} == {"max_episode_steps"}
+
+
+def test_an_unknown_task_still_names_the_closest_ids():
+    with pytest.raises(ValueError, match="did you mean Walker-v0"):
+        voxelgym.task("Walkr-v0")
