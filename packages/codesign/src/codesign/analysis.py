@@ -105,7 +105,7 @@ class RunData:
 
 
 def load(folder, mi_rule: str = DEFAULT_MI_RULE) -> RunData:
-    with RunStore.open(folder) as s:
+    with RunStore.open(folder, readonly=True) as s:
         data = RunData(
             folder=str(folder),
             config=s.config,

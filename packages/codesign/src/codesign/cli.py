@@ -63,10 +63,12 @@ def _prepare_engine(quiet: bool) -> None:
 
 
 def _check_run_folder(folder) -> None:
-    """Open and close a run folder: a missing, corrupt or foreign one fails in one line before
-    the engine compiles."""
+    """Open and close a run folder for writing: a missing, corrupt, foreign or read-only one
+    fails in one line before the engine compiles (without writing: the check opens it
+    read-only once write access is confirmed)."""
     try:
-        with RunStore.open(folder):
+        RunStore.check_writable(folder)
+        with RunStore.open(folder, readonly=True):
             pass
     except StoreError as exc:
         _fail(exc)
@@ -84,6 +86,17 @@ def _reporter(quiet: bool, log: str):
 
 def _fail(exc: Exception):
     raise click.ClickException(str(exc)) from None
+
+
+def _write_text(path: Path, text: str) -> None:
+    """Write an output file whole (a temporary file beside it, then renamed), or one line."""
+    tmp = path.with_name(f".{path.name}.partial")
+    try:
+        tmp.write_text(text)
+        tmp.replace(path)
+    except OSError as exc:
+        tmp.unlink(missing_ok=True)
+        raise StoreError(f"cannot write {path}: {exc.strerror}") from None
 
 
 def _interrupted(folder) -> None:
@@ -338,7 +351,7 @@ def show(folder) -> None:
         if is_study(folder):
             show_study(folder, _wide_console())
             return
-        with RunStore.open(folder) as store:
+        with RunStore.open(folder, readonly=True) as store:
             show_run(store, Console())
     except EXPECTED as exc:
         _fail(exc)
@@ -354,18 +367,22 @@ def show(folder) -> None:
     show_default=True,
 )
 @click.option("--out", type=click.Path(dir_okay=False), help="File (default: standard output).")
-def export(folder, fmt, table, out) -> None:
+@click.option("--force", is_flag=True, help="Replace --out if it exists (never a result).")
+def export(folder, fmt, table, out, force) -> None:
     """Write one table of a run as CSV (rows in id order: equal runs give equal files)."""
     from codesign.inspect_run import export as export_table
+    from codesign.outputs import check_file
 
     try:
-        with RunStore.open(folder) as store:
+        if out:
+            check_file(out, force)
+        with RunStore.open(folder, readonly=True) as store:
             text = export_table(store, table)
+        if out:
+            _write_text(Path(out), text)
     except EXPECTED as exc:
         _fail(exc)
-    if out:
-        Path(out).write_text(text)
-    else:
+    if not out:
         click.echo(text, nl=False)
 
 
@@ -385,13 +402,20 @@ def export(folder, fmt, table, out) -> None:
     show_default=True,
     help="How MI statistics fit and average alphas (adacontrol.mi).",
 )
-def report(folders, out, mi_rule) -> None:
+@click.option("--force", is_flag=True, help="Write into --out even if it holds files.")
+def report(folders, out, mi_rule, force) -> None:
     """The paper's analyses of one or more run or study folders: report.md with PNG figures,
     one part per task. Runs of one schedule and task (several seeds) are aggregated as mean
     and standard deviation."""
+    from codesign.outputs import check_folder
     from codesign.report import build
 
     try:
+        for folder in folders:  # what to read first, then where to write
+            if not (Path(folder) / "study.json").is_file():
+                with RunStore.open(folder, readonly=True):
+                    pass
+        check_folder(out, force)
         md = build(folders, out, mi_rule=mi_rule)
     except EXPECTED as exc:
         _fail(exc)
@@ -424,12 +448,23 @@ def report(folders, out, mi_rule) -> None:
     show_default=True,
     help="Keep every N-th simulation step as a frame.",
 )
-def render(folder, body_id, best, iterations, out, top, every) -> None:
+@click.option("--force", is_flag=True, help="Replace --out if it exists (never a result).")
+def render(folder, body_id, best, iterations, out, top, every, force) -> None:
     """Animate a body driven by its stored controller (deterministic policy), or draw the
     run's best bodies."""
     from codesign import render as rd
+    from codesign.outputs import check_file
 
+    suffix = Path(out).suffix.lower()
+    allowed = (".png",) if top is not None else (".gif", ".mp4")
+    if suffix not in allowed:
+        _fail(ValueError(f"--out {out}: give a {' or '.join(allowed)} file"))
+    if body_id is not None and best:
+        raise click.UsageError("give --body ID or --best, not both")
+    if top is not None and (body_id is not None or best):
+        raise click.UsageError("--bodies N draws the best bodies; it takes no --body or --best")
     try:
+        check_file(out, force)
         if top is not None:
             ids = rd.draw_bodies(folder, out, top)
             click.echo(f"bodies {ids}: {out}")
@@ -519,10 +554,11 @@ def _study_plan(plan_file, plan_name):
     type=click.Path(dir_okay=False),
     help="Write the plan as TOML to this file (to edit) and stop.",
 )
+@click.option("--force", is_flag=True, help="With --write-plan: replace the file if it exists.")
 @click.option("--dry-run", is_flag=True, help="Print the runs and the work they need; run none.")
 @_backend_options
-def study_start(plan_file, plan_name, out, write_plan, dry_run, backend, address, in_flight,
-                segment_cache, workers, quiet, log) -> None:  # fmt: skip
+def study_start(plan_file, plan_name, out, write_plan, force, dry_run, backend, address,
+                in_flight, segment_cache, workers, quiet, log) -> None:  # fmt: skip
     """Start a study from a plan."""
     from codesign import plan as plans
     from codesign import study as studies
@@ -530,7 +566,10 @@ def study_start(plan_file, plan_name, out, write_plan, dry_run, backend, address
     try:
         plan = _study_plan(plan_file, plan_name)
         if write_plan:
-            Path(write_plan).write_text(plans.to_toml(plan))
+            from codesign.outputs import check_file
+
+            check_file(write_plan, force)
+            _write_text(Path(write_plan), plans.to_toml(plan))
             click.echo(f"plan {plan.name}: {len(plan.cells())} runs -> {write_plan}")
             return
         if dry_run:
@@ -652,6 +691,7 @@ def study_resume(folder, backend, address, in_flight, segment_cache, workers, qu
 
     try:
         studies.load(folder)
+        studies.check_writable(folder)  # before a pool starts
         pool = _pool(backend, workers, address)
     except EXPECTED as exc:
         _fail(exc)

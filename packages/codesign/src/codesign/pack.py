@@ -28,6 +28,7 @@ from dataclasses import dataclass
 from pathlib import Path, PurePosixPath
 
 from codesign.errors import StoreError
+from codesign.outputs import check_file
 from codesign.store import CONTROLLERS, DB_NAME, resume_controllers
 from codesign.study import PLAN_FILE, RUNS, STUDY_FILE
 
@@ -151,24 +152,6 @@ def _inside(path: Path, folder: Path) -> bool:
     return path.resolve().is_relative_to(folder.resolve())
 
 
-def check_output(path: Path, force: bool) -> None:
-    """Refuse an output file that would land on a result: a folder, an SQLite database, a
-    file inside a run or study folder, or (without ``force``) any existing file."""
-    if path.is_dir():
-        raise StoreError(f"{path} is a folder; give a file name for the pack")
-    for parent in path.resolve().parents:
-        if (parent / DB_NAME).is_file() or (parent / STUDY_FILE).is_file():
-            raise StoreError(f"{path} is inside the result folder {parent}; write it elsewhere")
-    if path.exists():
-        with open(path, "rb") as f:
-            if f.read(16) == b"SQLite format 3\x00":
-                raise StoreError(f"{path} is an SQLite database; refusing to overwrite it")
-        if not force:
-            raise StoreError(f"{path} exists; give another file name or --force to replace it")
-    if not path.parent.is_dir():
-        raise StoreError(f"{path.parent} does not exist; create it first")
-
-
 def pack(folder: str | Path, out: str | Path, slim: bool = False, force: bool = False):
     """Write a pack of the study or run ``folder`` to ``out`` (atomically) and say what it
     holds. ``slim`` keeps only the controllers that resuming reads."""
@@ -177,7 +160,7 @@ def pack(folder: str | Path, out: str | Path, slim: bool = False, force: bool = 
         raise StoreError(f"{folder} does not exist or is not a folder")
     if _inside(out, folder):
         raise StoreError(f"{out} is inside {folder}; write the pack outside the folder it packs")
-    check_output(out, force)
+    check_file(out, force, what="pack file")
     with tempfile.TemporaryDirectory(prefix="codesign-pack-") as scratch:
         kind, files, kept, left = _members(folder, slim, Path(scratch))
         commit = _commit()
@@ -299,4 +282,4 @@ def _extract(archive: Path, target: Path) -> dict:
     return manifest
 
 
-__all__ = ["FORMAT", "PackSummary", "check_output", "pack", "unpack"]
+__all__ = ["FORMAT", "PackSummary", "pack", "unpack"]

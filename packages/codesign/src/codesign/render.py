@@ -54,7 +54,7 @@ def animate(folder, body: int | None, iterations: int | None, out, every: int = 
     import ppo_lite as pl
     import voxelgym
 
-    with RunStore.open(folder) as store:
+    with RunStore.open(folder, readonly=True) as store:
         cfg = store.config
         body = best_body(store) if body is None else int(body)
         bodies = store.bodies()
@@ -100,7 +100,7 @@ def draw_bodies(folder, out, top: int = 10) -> list[int]:
     import matplotlib.pyplot as plt
     from matplotlib.colors import ListedColormap
 
-    with RunStore.open(folder) as store:
+    with RunStore.open(folder, readonly=True) as store:
         last = {r["body_id"]: r["fitness"] for r in store.evaluations()}
         reev = store.reevaluations()
         bodies = store.bodies()

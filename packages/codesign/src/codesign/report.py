@@ -568,7 +568,8 @@ def cow(runs, groups, colors, out) -> Section:
 
 
 def expand_studies(folders: Sequence) -> list[Path]:
-    """Run folders, with every study folder replaced by its run folders (in plan order)."""
+    """Run folders, with every study folder replaced by its run folders (in plan order); a
+    folder given twice (or a run also given through its study) counts once."""
     from codesign import study
 
     out: list[Path] = []
@@ -580,7 +581,8 @@ def expand_studies(folders: Sequence) -> list[Path]:
             out.extend(runs)
         else:
             out.append(Path(folder))
-    return out
+    unique = {path.resolve(): path for path in reversed(out)}  # first mention wins
+    return [unique[p] for p in dict.fromkeys(path.resolve() for path in out)]
 
 
 def _slug(task: str) -> str:
@@ -620,8 +622,8 @@ def _section_lines(s: Section, level: str) -> list[str]:
 def build(folders: Sequence, out: str | Path, mi_rule: str = an.DEFAULT_MI_RULE) -> Path:
     """Write the figures and ``report.md`` for ``folders`` into ``out``; returns the md path."""
     out = Path(out)
-    out.mkdir(parents=True, exist_ok=True)
     runs = [an.load(f, mi_rule) for f in expand_studies(folders)]
+    out.mkdir(parents=True, exist_ok=True)  # after every run read: a failure leaves no folder
     tasks = list(dict.fromkeys(r.config.task for r in runs))
     import warnings
 

@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import json
 import math
+import os
 import sqlite3
 from collections.abc import Iterable, Sequence
 from contextlib import contextmanager
@@ -77,6 +78,10 @@ ADDED_TABLES = ("llm_calls", "ppo_stats")  # created when an older run folder is
 def _columns(conn: sqlite3.Connection) -> dict[str, list[str]]:
     tables = [r[0] for r in conn.execute("SELECT name FROM sqlite_master WHERE type='table'")]
     return {t: [c[1] for c in conn.execute(f"PRAGMA table_info({t})")] for t in sorted(tables)}
+
+
+def _temp_columns(conn: sqlite3.Connection, tables: Sequence[str]) -> dict[str, list[str]]:
+    return {t: [c[1] for c in conn.execute(f"PRAGMA temp.table_info({t})")] for t in tables}
 
 
 def _expected_columns() -> dict[str, list[str]]:
@@ -190,6 +195,19 @@ class RunStore:
         return conn
 
     @staticmethod
+    def _connect_readonly(path: Path) -> sqlite3.Connection:
+        """A connection that never writes the database or its folder. A WAL database in a
+        folder nobody may write (a shared results disk, an archive) has no ``-shm`` file to
+        coordinate readers through; with nothing writing there it is read as immutable."""
+        uri = f"file:{path.resolve()}?mode=ro"
+        try:
+            conn = sqlite3.connect(uri, uri=True, isolation_level=None, timeout=30)
+            conn.execute("SELECT count(*) FROM sqlite_master").fetchone()
+        except sqlite3.OperationalError:
+            conn = sqlite3.connect(uri + "&immutable=1", uri=True, isolation_level=None)
+        return conn
+
+    @staticmethod
     def check_new(folder: str | Path) -> None:
         """Raise :class:`StoreError` unless ``folder`` is free for a new run (absent or empty)."""
         check_free(Path(folder), DB_NAME, "run", "codesign resume")
@@ -217,17 +235,37 @@ class RunStore:
             )
         return cls(folder, conn, config)
 
+    @staticmethod
+    def check_writable(folder: str | Path) -> None:
+        """Raise :class:`StoreError` when the run folder or its database may not be written
+        (commands that train or re-evaluate need both)."""
+        folder = Path(folder)
+        db = folder / DB_NAME
+        if (
+            folder.is_dir()
+            and db.is_file()
+            and not (os.access(folder, os.W_OK) and os.access(db, os.W_OK))
+        ):
+            raise StoreError(
+                f"{folder} is read-only; this command writes to the run (copy the folder, or "
+                "unpack its pack, somewhere you may write)"
+            )
+
     @classmethod
-    def open(cls, folder: str | Path) -> RunStore:
-        """An existing run folder; clear errors for a missing, corrupt or foreign database."""
+    def open(cls, folder: str | Path, readonly: bool = False) -> RunStore:
+        """An existing run folder; clear errors for a missing, corrupt or foreign database.
+        ``readonly`` (every reader: show, export, report, render) never writes to the folder,
+        so read-only folders are read normally; writers say so when they lack write access."""
         folder = Path(folder)
         db = folder / DB_NAME
         if not folder.is_dir():
             raise StoreError(f"{folder} is not a run folder (it does not exist)")
         if not db.is_file():
             raise StoreError(f"{folder} is not a run folder (no {DB_NAME} in it)")
+        if not readonly:
+            cls.check_writable(folder)
         try:
-            conn = cls._connect(db)
+            conn = cls._connect_readonly(db) if readonly else cls._connect(db)
             rows = dict(conn.execute("SELECT key, value FROM meta").fetchall())
         except sqlite3.DatabaseError as exc:
             raise StoreError(f"{db} is not a readable codesign database ({exc})") from None
@@ -237,11 +275,17 @@ class RunStore:
         found, expected = _columns(conn), _expected_columns()
         missing = sorted(set(expected) - set(found))
         if missing and set(missing) <= set(ADDED_TABLES):
-            with _transaction(conn):
-                for stmt in SCHEMA.split(";"):
-                    if any(f"CREATE TABLE {name}(" in stmt for name in missing):
+            added = [stmt for stmt in SCHEMA.split(";")
+                     if any(f"CREATE TABLE {name}(" in stmt for name in missing)]  # fmt: skip
+            if readonly:  # a reader sees them empty, in this connection's memory only
+                for stmt in added:
+                    conn.execute(stmt.replace("CREATE TABLE", "CREATE TEMP TABLE", 1))
+                found = {**found, **_temp_columns(conn, missing)}
+            else:
+                with _transaction(conn):
+                    for stmt in added:
                         conn.execute(stmt)
-            found = _columns(conn)
+                found = _columns(conn)
         if any(found.get(table) != columns for table, columns in expected.items()):
             # tables a newer version added are left alone; a changed or missing one is not
             conn.close()
@@ -254,7 +298,8 @@ class RunStore:
         except (KeyError, ValueError) as exc:
             conn.close()
             raise StoreError(f"{db} holds an unreadable run config ({exc})") from None
-        (folder / CONTROLLERS).mkdir(exist_ok=True)
+        if not readonly:
+            (folder / CONTROLLERS).mkdir(exist_ok=True)
         return cls(folder, conn, config)
 
     def lock(self) -> None:

@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import json
 import math
+import os
 import shutil
 import sqlite3
 import threading
@@ -82,6 +83,21 @@ def create(folder: str | Path, plan: plans.StudyPlan) -> Path:
         json.dumps({"format": FORMAT, "codesign_version": __version__}, indent=1) + "\n"
     )
     return folder
+
+
+def check_writable(folder: str | Path) -> None:
+    """Raise :class:`StoreError` unless the study folder and every run folder in it may be
+    written (resuming a study writes them)."""
+    folder = Path(folder)
+    runs = sorted((folder / RUNS).iterdir()) if (folder / RUNS).is_dir() else []
+    for where in [folder, folder / RUNS, *runs]:
+        if where.exists() and not os.access(where, os.W_OK):
+            raise StoreError(
+                f"{where} is read-only; resuming the study writes to it (copy the study, or "
+                "unpack its pack, somewhere you may write)"
+            )
+    for run in runs:
+        RunStore.check_writable(run)
 
 
 def load(folder: str | Path) -> plans.StudyPlan:
@@ -182,7 +198,7 @@ def run_status(folder: Path, cell: plans.Cell, plan: plans.StudyPlan) -> RunStat
     run = folder / RUNS / cell.name
     if not _has_committed_config(run):
         return status
-    with RunStore.open(run) as store:
+    with RunStore.open(run, readonly=True) as store:
         if store.config != cell.config:
             raise StoreError(
                 f"{run} holds a run with other settings than the plan's cell {cell.name}"
@@ -267,6 +283,7 @@ def execute(
     ``cache/`` (:mod:`codesign.segcache`): the same results, less training."""
     folder = Path(folder)
     plan = load(folder)
+    check_writable(folder)
     lock = _StudyLock(folder)
     cache = SegmentCache(folder / CACHE_DIR) if segment_cache else None
     try:
