@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import dataclasses
 import json
+import math
 import tomllib
 from dataclasses import dataclass, fields
 from pathlib import Path
@@ -15,7 +16,7 @@ from typing import Any
 
 from codesign.components import check_components
 from codesign.errors import ConfigError
-from codesign.schedules import parse_schedule
+from codesign.schedules import MAX_BUDGET, canonical_schedule, parse_schedule
 from codesign.schedules import training_range as _training_range
 from codesign.searches import SEARCHES
 
@@ -103,6 +104,7 @@ class RunConfig:
 
     def validate(self) -> RunConfig:
         """Raise :class:`ConfigError` naming the first bad setting; return self."""
+        check_domains(self)
         if self.task_module:
             from codesign.tasks import import_module
 
@@ -180,7 +182,34 @@ class RunConfig:
                 raise ConfigError(
                     f"setting {name}: expected {kind.__name__}, got {value!r}"
                 ) from None
+        if "schedule" in out:
+            out["schedule"] = canonical_schedule(out["schedule"])
         return dataclasses.replace(base or cls(), **out)
+
+
+MAX_SEED = 2**63 - 1  # SQLite's largest integer
+MAX_COUNT = MAX_BUDGET  # bodies, iterations, steps: far beyond any study
+
+
+def check_domains(cfg: RunConfig) -> None:
+    """Every number within the whole domain any part accepts: floats finite, the seed and
+    every count non-negative and storable; one ConfigError naming the first that is not."""
+    for f in fields(cfg):
+        value = getattr(cfg, f.name)
+        if isinstance(value, float) and not math.isfinite(value):
+            raise ConfigError(f"setting {f.name} must be a finite number, got {value!r}")
+        if isinstance(value, int) and f.name != "seed" and not -MAX_COUNT <= value <= MAX_COUNT:
+            raise ConfigError(f"setting {f.name} is out of range: {value!r}")
+    if not 0 <= cfg.seed <= MAX_SEED:
+        raise ConfigError(f"seed must be between 0 and 2**63 - 1, got {cfg.seed}")
+    if cfg.llm_url:
+        from urllib.parse import urlparse
+
+        url = urlparse(cfg.llm_url)
+        if url.scheme not in ("http", "https") or not url.netloc:
+            raise ConfigError(
+                f"llm_url {cfg.llm_url!r} is not an http(s) URL (e.g. http://localhost:8000/v1)"
+            )
 
 
 def task_ids() -> tuple[str, ...]:

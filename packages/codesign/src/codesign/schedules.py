@@ -90,13 +90,29 @@ def syntaxes() -> str:
     return forms[0] if len(forms) == 1 else f"{', '.join(forms[:-1])} or {forms[-1]}"
 
 
+MAX_BUDGET = 10**9  # iterations: far beyond any study, and within SQLite's integers
+
+
 def parse_schedule(text: str) -> ScheduleSpec:
     """The one parser of the schedule string: its kind and value, or a ConfigError naming
     what is wrong."""
-    name, _, argument = text.partition(":")
+    name, colon, argument = text.partition(":")
     if name not in SCHEDULES:
         raise ConfigError(f"unknown schedule {text!r}; use {syntaxes()}")
+    if colon and not argument:
+        raise ConfigError(f"schedule {text!r} ends with ':'; write {SCHEDULES[name].syntax}")
+    if not argument.isascii():
+        raise ConfigError(f"schedule {text!r}: write its number in ASCII digits")
     return ScheduleSpec(name, SCHEDULES[name].parse(text, argument))
+
+
+def canonical_schedule(text: str) -> str:
+    """The one way a schedule is stored and named: ``fixed:020`` is ``fixed:20``,
+    ``fitcontrol:.1`` and ``fitcontrol:1e-1`` are ``fitcontrol:0.1``."""
+    spec = parse_schedule(text)
+    if spec.value is None:
+        return spec.kind
+    return f"{spec.kind}:{spec.value!r}"  # repr: the shortest text of that int or float
 
 
 def _default(cfg: Settings, name: str) -> Any:
@@ -143,8 +159,8 @@ def _no_argument(text: str, argument: str) -> None:
 
 
 def _budget_argument(text: str, argument: str) -> int:
-    if not argument.isdigit() or int(argument) < 1:
-        raise ConfigError(f"schedule {text!r}: use fixed:<C> with C >= 1")
+    if not argument.isdigit() or not 1 <= int(argument) <= MAX_BUDGET:
+        raise ConfigError(f"schedule {text!r}: use fixed:<C> with C >= 1 (at most {MAX_BUDGET:,})")
     return int(argument)
 
 
@@ -153,8 +169,8 @@ def _delta_argument(text: str, argument: str) -> float:
         delta = float(argument)
     except ValueError:
         raise ConfigError(f"schedule {text!r}: use fitcontrol:<delta> with delta >= 0") from None
-    if not delta >= 0:
-        raise ConfigError(f"schedule {text!r}: delta must be >= 0")
+    if not 0 <= delta < float("inf"):
+        raise ConfigError(f"schedule {text!r}: delta must be >= 0 (and a finite number)")
     return delta
 
 
