@@ -237,3 +237,15 @@ def test_any_task_takes_its_words_from_task_text():
     assert config.task_text.startswith("The task")
     with pytest.raises(ValueError, match="pass task_text"):
         ml.LaserConfig("Jumper-v0")
+
+
+def test_prompts_name_the_bodies_shape_and_keep_the_published_text_for_5x5():
+    shots = [(np.full((3, 3), 4), 1.0)]
+    assert ml.prompts.system_prompt() == ml.prompts.SYSTEM
+    assert ml.prompts.user_prompt("Walker-v0", shots, 1.5, shape=(5, 5)) == ml.user_prompt(
+        "Walker-v0", shots, 1.5
+    )
+    small = ml.prompts.user_prompt("Walker-v0", shots, 1.5, shape=(3, 4))
+    assert "a 3 x 4 grid" in small
+    assert "5 x 5" not in small.split("A design is valid")[0]
+    assert "a 3 x 4 matrix" in ml.prompts.system_prompt((3, 4))

@@ -183,6 +183,7 @@ def _registry_options() -> list[click.Option]:
     help="A module that registers your own tasks (voxelgym.add_task): an importable name or "
     "a path to a .py file; every process of the run imports it.",
 )
+@click.option("--shape", help="Body grid size HxW (default 5x5, the paper's), e.g. 3x3 or 7x7.")
 @click.option(
     "--budget", type=int, help="Distinct bodies to evaluate (initial population included)."
 )

@@ -36,6 +36,8 @@ class RunConfig:
     schedule: str = "adacontrol"
     """A registered schedule (:mod:`codesign.schedules`): ``adacontrol``, ``fixed:<C>``,
     ``fitcontrol:<delta>``."""
+    shape: str = "5x5"
+    """Body grid size, ``HxW`` (rows x columns; the paper: 5x5), for every search."""
     budget: int = 1000
     """Distinct bodies evaluated, the initial population included (EvoGym's convention)."""
     population: int = 25
@@ -110,6 +112,7 @@ class RunConfig:
 
             import_module(self.task_module)  # registers its tasks before the lookup
         check_task(self.task, self.task_module)
+        check_shape(self.shape, self.task)
         parse_schedule(self.schedule)
         checks = [
             (self.population >= 1, f"population must be >= 1, got {self.population}"),
@@ -155,6 +158,11 @@ class RunConfig:
         )
         return ac.MIFit(self.mi_fit, descent, seed=self.seed)
 
+    @property
+    def body_shape(self) -> tuple[int, int]:
+        """:attr:`shape` as ``(rows, columns)``."""
+        return parse_shape(self.shape)
+
     def training_range(self) -> tuple[int, int]:
         """The least and the most iterations the schedule trains a body to (its registry
         entry says: C for ``fixed:C``, L and U for AdaControl, fit_min and fit_max for
@@ -184,6 +192,8 @@ class RunConfig:
                 ) from None
         if "schedule" in out:
             out["schedule"] = canonical_schedule(out["schedule"])
+        if "shape" in out:
+            out["shape"] = "{}x{}".format(*parse_shape(out["shape"]))
         return dataclasses.replace(base or cls(), **out)
 
 
@@ -210,6 +220,41 @@ def check_domains(cfg: RunConfig) -> None:
             raise ConfigError(
                 f"llm_url {cfg.llm_url!r} is not an http(s) URL (e.g. http://localhost:8000/v1)"
             )
+
+
+MAX_SIDE = 32  # rows or columns of a body: beyond every EvoGym world's room for a robot
+
+
+def parse_shape(text: str) -> tuple[int, int]:
+    """``"7x7"`` -> ``(7, 7)``; a ConfigError for anything but two ASCII numbers >= 1."""
+    rows, sep, cols = str(text).strip().lower().partition("x")
+    if not (sep and rows.isascii() and cols.isascii() and rows.isdigit() and cols.isdigit()):
+        raise ConfigError(f"shape {text!r}: write it HxW, e.g. 5x5 or 7x7")
+    shape = (int(rows), int(cols))
+    if not all(1 <= side <= MAX_SIDE for side in shape):
+        raise ConfigError(f"shape {text!r}: rows and columns must be between 1 and {MAX_SIDE}")
+    return shape
+
+
+def check_shape(text: str, task: str) -> None:
+    """A ConfigError unless bodies of ``text``'s shape fit the task's world where it places
+    them: inside the world's width and clear of its terrain (the whole array counts)."""
+    import numpy as np
+
+    import voxelgym
+
+    shape = parse_shape(text)
+    spec = voxelgym.task(task)
+    try:
+        objects = voxelgym.task_world(task, np.full(shape, 4))
+    except ValueError as exc:
+        raise ConfigError(f"shape {text} does not fit {task}: {exc}") from None
+    width = max(o.x + o.structure.shape[1] for o in objects[1:]) if objects[1:] else None
+    if width is not None and spec.robot_at[0] + shape[1] > width:
+        raise ConfigError(
+            f"shape {text} does not fit {task}: at column {spec.robot_at[0]} a body "
+            f"{shape[1]} wide reaches past the world's {width} columns"
+        )
 
 
 def task_ids() -> tuple[str, ...]:

@@ -62,6 +62,7 @@ def search_kind(name: str) -> SearchKind:
 # ---------------------------------------------------------------------------- the GA
 # GAConfig's parameters -> the run settings they come from (also the names in error lines)
 GA_SETTINGS = {
+    "shape": "body_shape",
     "population_size": "population",
     "max_evaluations": "budget",
     "survival_start": "survival_start",

@@ -7,6 +7,14 @@ from __future__ import annotations
 
 import numpy as np
 
+FIVE = "5 x 5"  # the published prompts' body size, replaced by any other shape's
+
+
+def sized(text: str, shape: tuple[int, int]) -> str:
+    """A prompt for bodies of ``shape``: the published (5 x 5) text itself for 5x5."""
+    return text.replace(FIVE, f"{shape[0]} x {shape[1]}")
+
+
 SYSTEM = (
     "You act as the variation operator of an evolutionary algorithm. You receive evaluated "
     "solutions, each a numpy array followed by a comma and its fitness, separated by "
@@ -96,16 +104,26 @@ def task_words(task: str, task_text: str = "") -> str:
     return TASKS[task]
 
 
+def system_prompt(shape: tuple[int, int] = (5, 5)) -> str:
+    """The system message for bodies of ``shape`` (:data:`SYSTEM` for 5x5)."""
+    return sized(SYSTEM, shape)
+
+
 def user_prompt(
-    task: str, shots: list[tuple[np.ndarray, float]], target: float, task_text: str = ""
+    task: str,
+    shots: list[tuple[np.ndarray, float]],
+    target: float,
+    task_text: str = "",
+    shape: tuple[int, int] = (5, 5),
 ) -> str:
     """The proposal request: robot, simulation, task, rules, ``shots`` (ascending fitness),
-    hints and the target fitness."""
+    hints and the target fitness; the robot's size is ``shape`` (the published text for
+    5x5; the validity example stays the published 5x5 one)."""
     words = task_words(task, task_text)
     ordered = sorted(shots, key=lambda shot: shot[1])
     examples = "; ".join(f"{grid_text(g)}, {f:.3f}" for g, f in ordered)
     return (
-        ROBOT
+        sized(ROBOT, shape)
         + SIMULATION
         + words
         + RULES

@@ -143,8 +143,9 @@ class LaserSearch(me.Population):
         c, laser = self.config, self.laser
         log = LaserLog(self.generation)
         pool = np.array([self.history[i].body.ravel() for i in sorted(self.fitness)])
-        user = prompts.user_prompt(laser.task, self._shots(), self.target(), laser.task_text)
-        messages = [{"role": "system", "content": prompts.SYSTEM},
+        user = prompts.user_prompt(laser.task, self._shots(), self.target(), laser.task_text,
+                                   tuple(c.shape))  # fmt: skip
+        messages = [{"role": "system", "content": prompts.system_prompt(tuple(c.shape))},
                     {"role": "user", "content": user}]  # fmt: skip
         while (
             len(self.members) < c.population_size
