@@ -244,6 +244,16 @@ def check_shape(text: str, task: str) -> None:
     import voxelgym
 
     shape = parse_shape(text)
+    from codesign.gymenvs import is_registry_task
+
+    if not is_registry_task(task):  # an EvoGym-style env: it says itself what fits
+        import gymnasium as gym
+
+        try:
+            gym.make(task, body=np.full(shape, 4)).close()
+        except Exception as exc:  # the user's constructor: its words, on one line
+            raise ConfigError(f"shape {text} does not fit {task}: {exc}") from None
+        return
     spec = voxelgym.task(task)
     try:
         objects = voxelgym.task_world(task, np.full(shape, 4))
@@ -271,6 +281,16 @@ def check_task(name: str, module: str = "") -> None:
     try:
         spec = voxelgym.task(name)
     except ValueError as exc:
+        from codesign.gymenvs import body_env_spec
+
+        env_spec = body_env_spec(name)
+        if env_spec is not None:  # an EvoGym-style env: the general path
+            if not env_spec.max_episode_steps:
+                raise ConfigError(
+                    f"env {name} is registered without max_episode_steps; register it with "
+                    "one (every episode must end)"
+                ) from None
+            return
         if module:
             raise ConfigError(f"task module {module} does not define {name!r}: {exc}") from None
         raise ConfigError(str(exc)) from None

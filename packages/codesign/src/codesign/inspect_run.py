@@ -6,6 +6,7 @@ import csv
 import io
 import math
 
+from codesign.gymenvs import engine_path
 from codesign.store import PPO_STATS, RunStore
 
 MATERIAL_CHARS = {0: ".", 1: "R", 2: "S", 3: "H", 4: "V", 5: "F"}
@@ -76,6 +77,7 @@ def show(store: RunStore, console) -> None:
             f"{cfg.task} / {cfg.search} / {cfg.schedule} (seed {cfg.seed})",
         ),
         ("state", state),
+        ("training", engine_path(cfg.task)),
         ("MI", f"{_estimator(cfg)}, {cfg.mi_rule} rule"),
         ("generations committed", str(s["generations"])),
         ("bodies evaluated", f"{s['evaluated']} of {cfg.budget} (population {cfg.population})"),

@@ -10,7 +10,7 @@ import numpy as np
 
 from codesign.engine import one_thread
 from codesign.store import RunStore, StoreError
-from codesign.training import _load, evaluation_episode, ppo_config, task_envs
+from codesign.training import _load, evaluation_episode, member_envs, ppo_config
 from voxelsim.constants import MATERIAL_COLORS
 
 VOXEL_COLORS = {  # voxelsim's colour of each robot material, as matplotlib takes it
@@ -70,8 +70,8 @@ def animate(folder, body: int | None, iterations: int | None, out, every: int = 
         state = _load(path.read_bytes())
     grid = bodies[body]["grid"]
     ppo = ppo_config(cfg.eval_interval)
-    env = task_envs(cfg.task, [grid], ppo.num_envs, ppo.action_shift)
-    view = task_envs(cfg.task, [grid], 1, ppo.action_shift, render_mode="rgb_array")
+    env = member_envs(cfg.task, [grid], ppo.num_envs, ppo.action_shift)
+    view = member_envs(cfg.task, [grid], 1, ppo.action_shift, render_mode="rgb_array")
     trainer = pl.PopulationTrainer(env, view, 1, ppo, keys=[state["key"]])
     trainer.load_member(0, state)
     frames = []

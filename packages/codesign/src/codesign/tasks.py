@@ -107,9 +107,13 @@ def _load(spec: str) -> ModuleType:
 
 
 def fingerprint(task_id: str) -> dict[str, str]:
-    """The registered task's definition, field by field (voxelgym.taskspec.fingerprint)."""
+    """The registered task's definition, field by field (voxelgym.taskspec.fingerprint), or
+    an EvoGym-style env's (its entry point, step limit and module source)."""
     import voxelgym
+    from codesign import gymenvs
 
+    if not gymenvs.is_registry_task(task_id):
+        return gymenvs.fingerprint(task_id)
     return voxelgym.taskspec.fingerprint(voxelgym.task(task_id))
 
 

@@ -123,22 +123,62 @@ def run_segment(job: SegmentJob, progress: Callable[[int], None] | None = None) 
 
 
 def _train_segment(job: SegmentJob, progress: Callable[[int], None] | None) -> list[dict]:
-    import ppo_lite as pl
-
     if job.task_module:
         from codesign.tasks import import_module
 
         import_module(job.task_module)
+    from codesign.gymenvs import is_registry_task
+
+    if is_registry_task(job.task):  # the batched engine: the whole shard in one trainer
+        return _train_members(job, list(range(len(job.ids))), progress)
+    results = []  # the general path: each body in a trainer (and single envs) of its own
+    for k in range(len(job.ids)):
+        done_before = k * job.iterations
+
+        def each(done: int, before: int = done_before) -> None:
+            if progress is not None:
+                progress((before + done) // len(job.ids))
+
+        results += _train_members(job, [k], each)
+    return results
+
+
+def member_envs(
+    task: str,
+    bodies: list[np.ndarray],
+    copies: int,
+    action_shift: bool,
+    render_mode: str | None = None,
+):
+    """The training (or evaluation, or render) env of a group of members: voxelgym's batched
+    vector env for a registry task, single envs behind the vector interface for any other env
+    id (one body at a time: the general path)."""
+    from codesign.gymenvs import SingleEnvVector, is_registry_task
+
+    if is_registry_task(task):
+        return task_envs(task, bodies, copies, action_shift, render_mode)
+    if len(bodies) != 1:
+        raise ValueError("the general path trains one body per trainer")
+    return SingleEnvVector(task, bodies[0], copies, action_shift, render_mode=render_mode)
+
+
+def _train_members(job: SegmentJob, members: list[int], progress) -> list[dict]:
+    """Train ``members`` (indices into the job) together from ``job.start`` to its target."""
+    import ppo_lite as pl
+
     cfg = ppo_config(**job.ppo)
-    env = task_envs(job.task, job.bodies, cfg.num_envs, cfg.action_shift)
-    eval_env = task_envs(job.task, job.bodies, 1, cfg.action_shift)
-    K = len(job.ids)
-    trainer = pl.PopulationTrainer(env, eval_env, K, cfg, seeds=job.seeds, keys=job.keys)
-    loaded = [s is not None for s in job.states]
+    bodies = [job.bodies[k] for k in members]
+    env = member_envs(job.task, bodies, cfg.num_envs, cfg.action_shift)
+    eval_env = member_envs(job.task, bodies, 1, cfg.action_shift)
+    K = len(members)
+    trainer = pl.PopulationTrainer(env, eval_env, K, cfg, seeds=[job.seeds[k] for k in members],
+                                   keys=[job.keys[k] for k in members])  # fmt: skip
+    states = [job.states[k] for k in members]
+    loaded = [s is not None for s in states]
     if any(loaded):
         if not all(loaded):
             raise ValueError("a segment mixes fresh and trained members")
-        for k, data in enumerate(job.states):
+        for k, data in enumerate(states):
             trainer.load_member(k, _load(data))
         trainer.restart()
     if not (trainer.iteration == job.start + 1).all():
@@ -150,12 +190,12 @@ def _train_segment(job: SegmentJob, progress: Callable[[int], None] | None) -> l
     episodes = evaluation_episode(trainer, eval_env, 1.0 if cfg.action_shift else 0.0)
     return [
         {
-            "body_id": job.ids[k],
+            "body_id": job.ids[m],
             "budget": job.target,
             "state": _dump(trainer.member_state(k)),
             "curve": list(trainer.curves[k]),
             "stats": list(trainer.stats[k]),  # this segment's iterations
             "episode": episodes[k],
         }
-        for k in range(K)
+        for k, m in enumerate(members)
     ]
