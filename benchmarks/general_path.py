@@ -64,7 +64,6 @@ def main() -> None:
     sys.path.insert(0, str(folder))
     __import__("bench_walk")
     import morph_evolve as me
-
     from codesign.training import SegmentJob, member_seed, run_segment
 
     rng = np.random.default_rng(0)
