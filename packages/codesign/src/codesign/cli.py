@@ -68,8 +68,8 @@ def _check_run_folder(folder) -> None:
     read-only once write access is confirmed)."""
     try:
         RunStore.check_writable(folder)
-        with RunStore.open(folder, readonly=True):
-            pass
+        with RunStore.open(folder, readonly=True) as store:
+            store.check_controllers()
     except StoreError as exc:
         _fail(exc)
 
@@ -107,7 +107,30 @@ def _interrupted(folder) -> None:
     sys.exit(130)
 
 
-@click.group()
+class _Main(click.Group):
+    """The ``codesign`` command: an OS or data error anywhere below (a file that cannot be
+    written, a damaged database, an undecodable file) is one line naming it, exit 1."""
+
+    def invoke(self, ctx: click.Context):
+        import sqlite3
+
+        try:
+            return super().invoke(ctx)
+        except OSError as exc:
+            where = f"{exc.filename}: " if exc.filename else ""
+            raise click.ClickException(f"{where}{exc.strerror or exc}") from None
+        except sqlite3.DatabaseError as exc:
+            raise click.ClickException(
+                f"a run database is damaged ({exc}); restore the run folder from a copy or a "
+                "pack (codesign study pack)"
+            ) from None
+        except UnicodeDecodeError as exc:
+            raise click.ClickException(
+                f"an input file is not UTF-8 text (byte {exc.start}: {exc.reason})"
+            ) from None
+
+
+@click.group(cls=_Main)
 @click.version_option(package_name="codesign")
 def main() -> None:
     """Co-design of voxel soft robots: a GA over bodies, PPO for their brains, and a

@@ -193,6 +193,10 @@ def load(path: str | Path) -> StudyPlan:
         raise ConfigError(f"plan file {path} is a folder") from None
     except tomllib.TOMLDecodeError as exc:
         raise ConfigError(f"plan file {path} is not valid TOML: {exc}") from None
+    except UnicodeDecodeError as exc:
+        raise ConfigError(f"plan file {path} is not UTF-8 text (byte {exc.start})") from None
+    except OSError as exc:
+        raise ConfigError(f"plan file {path} cannot be read: {exc.strerror}") from None
     return from_mapping(data, str(path), Path(path).parent)
 
 

@@ -92,6 +92,9 @@ def _pm(values) -> str:
     return f"{_fmt(m, 4)} ± {_fmt(s, 2)}"
 
 
+NO_GENERATION = "no run has committed a generation yet"
+
+
 def _integer_x(*axes) -> None:
     from matplotlib.ticker import MaxNLocator
 
@@ -249,6 +252,8 @@ def learning_curves(runs, groups, colors, out) -> Section:
         "Curves of each schedule's top 5 % bodies by fitness (strong-control curves where "
         "re-evaluated, else the run's own); grey: individual bodies, colour: their mean.",
     )
+    if not any(r.evaluations for r in runs):
+        return _missing(sec, None, NO_GENERATION)
     plt = _plt()
     n = len(groups)
     cols = min(n, 4)
@@ -286,6 +291,8 @@ def mi_generations(runs, groups, colors, out) -> Section:
         "fitted on its curve up to its budget in that generation, under the report's MI "
         "rule.",
     )
+    if not any(r.evaluations for r in runs):
+        return _missing(sec, None, NO_GENERATION)
     plt = _plt()
     fig, (a1, a2) = plt.subplots(1, 2, figsize=(10, 3.8))
     rows = []
@@ -334,6 +341,8 @@ def best_curves(runs, groups, colors, out) -> Section:
         f"Best {label} among the bodies evaluated so far, mean over seeds with a ± std band, "
         "against the number of evaluations (left) and cumulative PPO iterations (right, log).",
     )
+    if not any(r.evaluations for r in runs):
+        return _missing(sec, None, NO_GENERATION)
     plt = _plt()
     fig, (a1, a2) = plt.subplots(1, 2, figsize=(10, 3.8))
     rows = []
@@ -409,6 +418,8 @@ def diversity(runs, groups, colors, out) -> Section:
         "this report, per schedule, against average PPO iterations per evaluation; the line is "
         "a least-squares fit over the fixed schedules.",
     )
+    if not any(r.evaluations for r in runs):
+        return _missing(sec, None, NO_GENERATION)
     plt = _plt()
     fig, ax = plt.subplots(figsize=(6, 4))
     rows, fx, fy = [], [], []
@@ -534,6 +545,8 @@ def cow(runs, groups, colors, out) -> Section:
         "energy = sum over steps and actuators of |a - 1|, mass = voxel count, bodies with "
         "positive return) and against the numbers of empty and soft voxels; Spearman's rho.",
     )
+    if not any(r.evaluations for r in runs):
+        return _missing(sec, None, NO_GENERATION)
     plt = _plt()
     fig, axes = plt.subplots(1, 3, figsize=(12, 3.6))
     rows = []
@@ -583,6 +596,21 @@ def expand_studies(folders: Sequence) -> list[Path]:
             out.append(Path(folder))
     unique = {path.resolve(): path for path in reversed(out)}  # first mention wins
     return [unique[p] for p in dict.fromkeys(path.resolve() for path in out)]
+
+
+def cells_without_results(folders: Sequence) -> list[str]:
+    """``study/cell`` of every cell of the studies among ``folders`` that has no results yet
+    (not started, failed, or killed before its first commit)."""
+    from codesign import study
+
+    out = []
+    for folder in folders:
+        if study.is_study(folder):
+            have = {p.name for p in study.run_folders(folder)}
+            out += [
+                f"{folder}: {c.name}" for c in study.load(folder).cells() if c.name not in have
+            ]
+    return out
 
 
 def _slug(task: str) -> str:
@@ -643,6 +671,15 @@ def build(folders: Sequence, out: str | Path, mi_rule: str = an.DEFAULT_MI_RULE)
             f"- `{r.folder}`: {c.schedule} on {c.task}, seed {c.seed}, {len(r.bodies)} bodies, "
             f"{len(r.generations)} generations, {len(r.reeval)} re-evaluated"
         )
+    waiting = cells_without_results(folders)
+    if waiting:
+        lines += [
+            "",
+            "Runs of the plan without results yet (not started, failed, or killed "
+            "before their first commit; `codesign study show` says which):",
+            "",
+        ]
+        lines += [f"- {name}" for name in waiting]  # fmt: skip
     lines += [
         "",
         f"MI (alpha) statistics use the `{mi_rule}` MI rule of `adacontrol.mi` (fits and means"

@@ -73,6 +73,11 @@ def resume(folder, workers: int, reporter, pool=None) -> RunSummary:
     """Continue a run folder (killed at any moment) with its stored config."""
     store = RunStore.open(folder)
     check_task_unchanged(store)
+    try:
+        store.check_controllers()
+    except StoreError:
+        store.close()
+        raise
     if store.meta("finished") != "1":
         try:
             preflight(store.config)

@@ -302,6 +302,26 @@ class RunStore:
             (folder / CONTROLLERS).mkdir(exist_ok=True)
         return cls(folder, conn, config)
 
+    def check_controllers(self) -> None:
+        """Raise :class:`StoreError` naming the first controller file that resuming will read
+        (:func:`resume_controllers`) and that is missing or does not load."""
+        from codesign.training import _load
+
+        for name in sorted(resume_controllers(self.conn)):
+            path = self.folder / CONTROLLERS / name
+            if not path.is_file():
+                raise StoreError(
+                    f"{path} is missing, and resuming needs it; restore the folder from a "
+                    "copy or a pack"
+                )
+            try:
+                _load(path.read_bytes())
+            except Exception as exc:  # torch's unpickling: any error means a damaged file
+                raise StoreError(
+                    f"{path} is damaged ({type(exc).__name__}); restore the folder from a "
+                    "copy or a pack"
+                ) from None
+
     def lock(self) -> None:
         """Take the folder for writing: a second ``run``/``resume``/``reevaluate`` on the same
         folder stops with a clear error. The OS drops the lock when the process dies (kill -9

@@ -106,7 +106,11 @@ def write_world(objects: Iterable[WorldObject], path: str | Path) -> Path:
 # ------------------------------------------------------------------------------ parsing
 def _load(path: str | Path) -> Any:
     try:
-        text = Path(path).read_text()
+        text = Path(path).read_text(encoding="utf-8")
+    except UnicodeDecodeError as exc:
+        raise WorldFileError(
+            f"world file {path} is not UTF-8 text (byte {exc.start}: {exc.reason})"
+        ) from None
     except FileNotFoundError:
         raise WorldFileError(f"world file {path} does not exist") from None
     except OSError as exc:
