@@ -260,6 +260,7 @@ def run(config_file, preset_name, out, workers, quiet, log, **options) -> None:
         given = {k: v for k, v in options.items() if v is not None}  # options named as fields
         if "task" in given:
             given["task"] = normalise_task(given["task"])
+        _check_search_options(given, given.get("search") or cfg.search)
         if given.get("task_module"):
             from codesign.tasks import resolve
 
@@ -277,6 +278,20 @@ def run(config_file, preset_name, out, workers, quiet, log, **options) -> None:
     except KeyboardInterrupt:
         _interrupted(folder)
     _done(summary)
+
+
+def _check_search_options(given: dict, search: str) -> None:
+    """Options of a search the run does not use would have no effect: one line instead."""
+    for kind in SEARCHES.values():
+        if kind.name == search:
+            continue
+        own = {s.field for s in SEARCHES[search].settings} if search in SEARCHES else set()
+        for setting in kind.settings:
+            if setting.field in given and setting.field not in own:
+                raise ConfigError(
+                    f"{setting.flag} is a setting of search {kind.name} ({kind.title}); this "
+                    f"run's search is {search} (add --search {kind.name}, or drop {setting.flag})"
+                )
 
 
 def _done(summary) -> None:
@@ -330,8 +345,17 @@ def resume(folder, workers, quiet, log) -> None:
 def reevaluate(folder, iterations, top, all_bodies, body_ids, workers, quiet, log) -> None:
     """Retrain chosen bodies from scratch with strong control to measure their true potential
     (resumable; stored in the run's database)."""
+    from click.core import ParameterSource
+
     from codesign import run as runner
 
+    top_given = click.get_current_context().get_parameter_source("top") is not (
+        ParameterSource.DEFAULT
+    )
+    chosen = [name for name, given in (("--all", all_bodies), ("--body", body_ids),
+              ("--top", top_given)) if given]  # fmt: skip
+    if len(chosen) > 1:
+        raise click.UsageError(f"give one of --top, --all or --body, not {' and '.join(chosen)}")
     _check_run_folder(folder)
     _prepare_engine(quiet)
     try:

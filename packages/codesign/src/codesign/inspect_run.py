@@ -5,6 +5,7 @@ from __future__ import annotations
 import csv
 import io
 import math
+from pathlib import Path
 
 from codesign.gymenvs import engine_path
 from codesign.store import PPO_STATS, RunStore
@@ -271,3 +272,14 @@ def show_study(folder, console) -> None:
         f"{sum(r.finished for r in runs)}/{len(runs)} runs finished; {done:,} of ~{expected:,.0f}"
         f" PPO body-iterations ({done / max(expected, 1):.0%}); eta on {workers} cores: {eta}"
     )
+    from codesign.study import lock_held
+
+    waiting = [r for r in runs if r.state in ("stopped", "failed", "pending", "trained")]
+    if lock_held(Path(folder)):
+        console.print("a study process is working on it now")
+    elif waiting:
+        console.print(f"no study process is working on it: continue with `codesign study "
+                      f"resume {folder}`")  # fmt: skip
+    for r in runs:
+        if r.state == "failed":
+            console.print(f"{r.name} failed: {r.failure} (its errors.log has the traceback)")

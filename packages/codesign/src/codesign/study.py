@@ -28,7 +28,7 @@ from codesign._version import __version__
 from codesign.config import RunConfig
 from codesign.errors import WorkerError
 from codesign.segcache import CACHE_DIR, CachedExecutor, CacheStats, SegmentCache
-from codesign.store import DB_NAME, RunStore, StoreError, check_free, folder_lock
+from codesign.store import DB_NAME, LOCK_NAME, RunStore, StoreError, check_free, folder_lock
 
 FORMAT = "codesign-study/1"
 PLAN_FILE = "plan.toml"
@@ -138,6 +138,25 @@ def _has_committed_config(run: Path) -> bool:
     return row is not None
 
 
+def lock_held(folder: Path) -> bool:
+    """Whether a process holds ``folder``'s lock (a run or study in flight), found without
+    writing: a shared lock on the lock file, opened read-only, is refused while it is held."""
+    try:
+        import fcntl
+    except ImportError:
+        return False
+    try:
+        with open(folder / LOCK_NAME) as file:
+            try:
+                fcntl.flock(file, fcntl.LOCK_SH | fcntl.LOCK_NB)
+            except OSError:
+                return True
+            fcntl.flock(file, fcntl.LOCK_UN)
+    except OSError:  # no lock file: nobody ever locked it
+        return False
+    return False
+
+
 class _StudyLock:
     """One study process per folder (the OS drops the lock when the process dies)."""
 
@@ -163,7 +182,11 @@ class RunStatus:
     name: str
     config: RunConfig
     work: Work
-    state: str = "pending"  # pending | running | trained | finished | failed
+    state: str = "pending"  # pending | running | stopped | failed | trained | finished
+    """``running``: a process holds the run's lock now; ``stopped``: unfinished and nobody
+    works on it (killed, interrupted, or its study stopped); ``failed``: stopped with an
+    ``errors.log`` (``failure`` is its last line)."""
+    failure: str = ""
     generations: int = 0
     evaluations: int = 0
     cumulative_iterations: int = 0
@@ -219,7 +242,16 @@ def run_status(folder: Path, cell: plans.Cell, plan: plans.StudyPlan) -> RunStat
         status.reevaluated = len(store.reevaluations())
         trained = store.meta("finished") == "1"
     done_reeval = plan.reevaluate is None or status.reevaluated >= status.reevaluations_needed
-    status.state = ("finished" if done_reeval else "trained") if trained else "running"
+    if trained:
+        status.state = "finished" if done_reeval else "trained"
+    elif lock_held(run):
+        status.state = "running"
+    elif (run / "errors.log").is_file():
+        status.state = "failed"
+        lines = (run / "errors.log").read_text(errors="replace").strip().splitlines()
+        status.failure = next((ln for ln in lines if ln.strip()), "")
+    else:
+        status.state = "stopped"
     return status
 
 
@@ -254,7 +286,7 @@ def _run_cell(folder: Path, index: int, cell: plans.Cell, plan, pool, reporter, 
         runner.start(run, cell.config, pool.workers, progress, pool=client)
     else:
         status = run_status(folder, cell, plan)
-        if status.state == "running":
+        if status.state in ("running", "stopped", "failed"):
             runner.resume(run, pool.workers, progress, pool=client)
     if plan.reevaluate is not None:
         status = run_status(folder, cell, plan)
