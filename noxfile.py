@@ -106,10 +106,10 @@ def tests(session: nox.Session, package: str) -> None:
 
 ISOLATION_CHECK = """
 import importlib.metadata as md, sys
-allowed = {"learncurve", "numpy", "scipy", "pip", "setuptools", "wheel"}
+allowed = {"learncurve", "numpy", "pip", "setuptools", "wheel"}
 found = {d.metadata["Name"].lower() for d in md.distributions()}
 extra = found - allowed
-assert not extra, f"learncurve pulled in more than numpy/scipy: {sorted(extra)}"
+assert not extra, f"learncurve pulled in more than numpy: {sorted(extra)}"
 import learncurve
 fit = learncurve.fit_curve([50, 100, 150, 200], [1.0, 1.8, 2.3, 2.6])
 assert fit.identifiable, fit
@@ -121,7 +121,7 @@ print("learncurve alone:", sorted(found), "->", fit.status.value, round(fit.alph
 
 @nox.session
 def isolated(session: nox.Session) -> None:
-    """learncurve installed alone, as a user would: only numpy/scipy may come with it."""
+    """learncurve installed alone, as a user would: only numpy may come with it."""
     session.install("./packages/learncurve")
     session.run("python", "-c", ISOLATION_CHECK)
     session.run("python", "examples/learncurve_two_learners.py")
