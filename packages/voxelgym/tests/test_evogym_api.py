@@ -242,3 +242,21 @@ def test_world_objects_move_and_print(capsys):
     world.add_object(obj)
     world.pretty_print()
     assert "R R" in capsys.readouterr().out
+
+
+def test_sample_robot_validates_its_shape_and_distribution():
+    """EvoGym's sample_robot loops forever on (0, 0) and fails deep inside on (5,): here
+    both, a non-integer side and a negative or non-finite distribution are one ValueError."""
+    import numpy as np
+    import pytest
+
+    from voxelgym.evogym import sample_robot
+
+    for shape in [(0, 0), (5,), (5, 5.0), (3, -1), "5x5"]:
+        with pytest.raises(ValueError, match="robot_shape must be two positive integers"):
+            sample_robot(shape)
+    for pd in ([0.5, -0.1, 0.2, 0.2, 0.2], [0.6, 0.1, np.nan, 0.1, 0.1]):
+        with pytest.raises(ValueError, match="finite and non-negative"):
+            sample_robot((5, 5), np.array(pd))
+    structure, connections = sample_robot((3, 4))
+    assert structure.shape == (3, 4)

@@ -58,10 +58,18 @@ def sample_robot(
     sampler: each cell from ``pd``, default empty 0.6 and 0.2 for each material, redrawn
     whole until valid)."""
     h_act, v_act, empty = VOXEL_TYPES["H_ACT"], VOXEL_TYPES["V_ACT"], VOXEL_TYPES["EMPTY"]
+    shape = tuple(robot_shape) if isinstance(robot_shape, tuple | list) else ()
+    if len(shape) != 2 or not all(isinstance(n, int | np.integer) and n >= 1 for n in shape):
+        # EvoGym loops forever on (0, 0) and fails deep inside on (5,): one clear error here
+        raise ValueError(f"robot_shape must be two positive integers (rows, columns), got "
+                         f"{robot_shape!r}")  # fmt: skip
     if pd is not None:
         pd = np.asarray(pd, dtype=float)
         if pd.shape != (5,):
             raise ValueError(f"Invalid probability distribution {pd}. Must have shape (5,).")
+        if not np.isfinite(pd).all() or (pd < 0).any():
+            raise ValueError(f"Invalid probability distribution {pd}. Must be finite and "
+                             "non-negative.")  # fmt: skip
         if pd[h_act] + pd[v_act] == 0:
             raise ValueError(f"Invalid probability distribution {pd}. Must have a non-zero "
                              "probability of sampling an actuator.")  # fmt: skip
