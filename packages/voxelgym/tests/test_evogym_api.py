@@ -258,5 +258,5 @@ def test_sample_robot_validates_its_shape_and_distribution():
     for pd in ([0.5, -0.1, 0.2, 0.2, 0.2], [0.6, 0.1, np.nan, 0.1, 0.1]):
         with pytest.raises(ValueError, match="finite and non-negative"):
             sample_robot((5, 5), np.array(pd))
-    structure, connections = sample_robot((3, 4))
+    structure, _connections = sample_robot((3, 4))
     assert structure.shape == (3, 4)
