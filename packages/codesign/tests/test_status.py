@@ -40,6 +40,6 @@ def test_conflicting_flags_and_other_searches_options_are_refused(whole, tmp_pat
         result = run_cli("run", "--task", "Walker-v0", *TINY, *args, "--out", str(out))
         assert result.exit_code == 1
         line = result.output.strip()
-        assert f"{flag} is a setting of search {search}" in line
+        assert f"{flag} ({flag[2:].replace('-', '_')}) is a setting of search {search}" in line
         assert "this run's search is ga" in line
         assert not out.exists()

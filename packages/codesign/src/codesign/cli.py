@@ -21,7 +21,7 @@ from codesign.config import (
 from codesign.errors import StoreError, WorkerError
 from codesign.inspect_run import EXPORT_TABLES
 from codesign.schedules import SCHEDULES, syntaxes
-from codesign.searches import SEARCHES
+from codesign.searches import SEARCHES, check_search_settings
 from codesign.store import RunStore
 
 EXPECTED = (ConfigError, StoreError, WorkerError)
@@ -260,7 +260,7 @@ def run(config_file, preset_name, out, workers, quiet, log, **options) -> None:
         given = {k: v for k, v in options.items() if v is not None}  # options named as fields
         if "task" in given:
             given["task"] = normalise_task(given["task"])
-        _check_search_options(given, given.get("search") or cfg.search)
+        check_search_settings(given, given.get("search") or cfg.search)
         if given.get("task_module"):
             from codesign.tasks import resolve
 
@@ -278,20 +278,6 @@ def run(config_file, preset_name, out, workers, quiet, log, **options) -> None:
     except KeyboardInterrupt:
         _interrupted(folder)
     _done(summary)
-
-
-def _check_search_options(given: dict, search: str) -> None:
-    """Options of a search the run does not use would have no effect: one line instead."""
-    for kind in SEARCHES.values():
-        if kind.name == search:
-            continue
-        own = {s.field for s in SEARCHES[search].settings} if search in SEARCHES else set()
-        for setting in kind.settings:
-            if setting.field in given and setting.field not in own:
-                raise ConfigError(
-                    f"{setting.flag} is a setting of search {kind.name} ({kind.title}); this "
-                    f"run's search is {search} (add --search {kind.name}, or drop {setting.flag})"
-                )
 
 
 def _done(summary) -> None:

@@ -18,7 +18,7 @@ from codesign.components import check_components
 from codesign.errors import ConfigError
 from codesign.schedules import MAX_BUDGET, canonical_schedule, parse_schedule
 from codesign.schedules import training_range as _training_range
-from codesign.searches import SEARCHES
+from codesign.searches import SEARCHES, check_search_settings
 
 __all__ = ["PRESETS", "ConfigError", "RunConfig", "load_toml", "normalise_task", "preset"]
 
@@ -347,6 +347,7 @@ def load_toml(path: str | Path, base: RunConfig) -> RunConfig:
         raise ConfigError(f"config file {path} cannot be read: {exc.strerror}") from None
     if "preset" in values:
         base = preset(str(values.pop("preset")))
+    check_search_settings(values, str(values.get("search", base.search)))
     if values.get("task_module"):
         from codesign.tasks import resolve
 

@@ -53,6 +53,22 @@ def register_search(kind: SearchKind) -> SearchKind:
     return kind
 
 
+def check_search_settings(given, search: str) -> None:
+    """Settings of a search the run does not use would have no effect: a ConfigError naming
+    the search they belong to (``given``: the settings a user wrote, by field)."""
+    own = {s.field for s in SEARCHES[search].settings} if search in SEARCHES else set()
+    for kind in SEARCHES.values():
+        if kind.name == search:
+            continue
+        for setting in kind.settings:
+            if setting.field in given and setting.field not in own:
+                raise ConfigError(
+                    f"{setting.flag} ({setting.field}) is a setting of search {kind.name} "
+                    f"({kind.title}); this run's search is {search} (set search = "
+                    f"{kind.name}, or drop it)"
+                )
+
+
 def search_kind(name: str) -> SearchKind:
     if name not in SEARCHES:
         raise ConfigError(f"unknown search {name!r}; choose one of {', '.join(SEARCHES)}")
