@@ -20,8 +20,13 @@ def command() -> list[str]:
     return [str(script)] if script.exists() else [sys.executable, "-m", "codesign"]
 
 
-def codesign(*args: str, check: bool = True, timeout: float = 600) -> subprocess.CompletedProcess:
-    out = subprocess.run([*command(), *args], capture_output=True, text=True, timeout=timeout)
+def codesign(*args: str, check: bool = True, timeout: float = 600, cwd=None,
+             env: dict | None = None) -> subprocess.CompletedProcess:  # fmt: skip
+    """The installed command in a process of its own (in ``cwd``, with ``env`` added)."""
+    import os
+
+    out = subprocess.run([*command(), *args], capture_output=True, text=True, timeout=timeout,
+                         cwd=cwd, env={**os.environ, **(env or {})})  # fmt: skip
     if check and out.returncode != 0:
         raise AssertionError(f"codesign {' '.join(args)} failed:\n{out.stdout}\n{out.stderr}")
     return out
@@ -83,28 +88,38 @@ def study_exports(folder: Path) -> dict[str, dict[str, str]]:
     return {run.name: exports(run) for run in sorted((folder / "runs").iterdir())}
 
 
-def kill_study_mid_way(plan_file: Path, folder: Path) -> None:
-    """Start a study of ``plan_file`` on two workers and kill -9 it once a run has committed
-    its first generation, while the others are mid-way."""
+def kill_when(args: list[str], needle: str, cwd=None, pause: float = 0.5) -> None:
+    """Run ``codesign ARGS`` (with ``--log plain`` among them) and kill -9 it ``pause``
+    seconds after a line containing ``needle``; fail if it ends before that line."""
     import os
     import signal
     import time
 
-    proc = subprocess.Popen(
-        [*command(), "study", str(plan_file), "--out", str(folder), "--workers", "2",
-         "--log", "plain"],
-        stderr=subprocess.PIPE,
-        stdout=subprocess.DEVNULL,
-        text=True,
-    )  # fmt: skip
+    proc = subprocess.Popen([*command(), *args], cwd=cwd, stderr=subprocess.PIPE,
+                            stdout=subprocess.DEVNULL, text=True)  # fmt: skip
     seen = []
     with proc:
         for line in proc.stderr:
             seen.append(line)
-            if "generation 0:" in line:
+            if needle in line:
                 break
         else:
-            raise AssertionError("the study ended before the kill point:\n" + "".join(seen))
-        time.sleep(0.5)
+            raise AssertionError(f"codesign ended before {needle!r}:\n" + "".join(seen))
+        time.sleep(pause)
         os.kill(proc.pid, signal.SIGKILL)
         proc.wait()
+
+
+def kill_study_mid_way(plan_file: Path, folder: Path) -> None:
+    """Start a study of ``plan_file`` on two workers and kill -9 it once a run has committed
+    its first generation, while the others are mid-way."""
+    kill_when(["study", str(plan_file), "--out", str(folder), "--workers", "2", "--log",
+               "plain"], "generation 0:")  # fmt: skip
+
+
+def exports_from(folder: Path, cwd, env: dict | None = None) -> dict[str, str]:
+    """Every export of a run, each read by a `codesign export` process started in ``cwd``
+    (this process never imports a run's task module)."""
+    tables = ("bodies", "curves", "ppo", "steps", "generations")
+    return {t: codesign("export", str(folder), "--table", t, cwd=cwd, env=env).stdout
+            for t in tables}  # fmt: skip

@@ -39,25 +39,14 @@ def test_a_database_with_damaged_pages_is_one_line(whole, tmp_path):
 
 
 def test_missing_or_damaged_controllers_stop_a_resume_before_it_trains(tmp_path):
-    import os
-    import signal
-    import subprocess
-
-    from helpers import TINY, command
+    from helpers import TINY, kill_when
 
     from codesign.store import RunStore, resume_controllers
 
     run = tmp_path / "run"
     args = ["run", "--task", "Walker-v0", *TINY, "--U", "12", "--workers", "1", "--log",
             "plain", "--out", str(run)]  # fmt: skip
-    proc = subprocess.Popen([*command(), *args], stderr=subprocess.PIPE,
-                            stdout=subprocess.DEVNULL, text=True)  # fmt: skip
-    with proc:
-        for line in proc.stderr:
-            if "generation 0:" in line:  # survivors below U: their controllers are needed
-                break
-        os.kill(proc.pid, signal.SIGKILL)
-        proc.wait()
+    kill_when(args, "generation 0:", pause=0.0)  # survivors below U: controllers needed
     with RunStore.open(run, readonly=True) as store:
         needed = sorted(resume_controllers(store.conn))
     assert needed, "the killed run needs no controller to resume"

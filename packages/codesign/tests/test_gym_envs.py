@@ -3,14 +3,9 @@
 co-designed from the command line through the general path, resumed after kill -9 to the
 uninterrupted run's exports, and shown as such; a body trains the same alone and in a shard."""
 
-import os
-import signal
-import subprocess
-import time
-
 import numpy as np
 import pytest
-from helpers import TINY, command
+from helpers import TINY, codesign, exports_from, kill_when
 
 TUTORIAL = """
 import os
@@ -99,60 +94,35 @@ register(id='SimpleWalkingEnv-v0', entry_point=SimpleWalkerEnvClass, max_episode
 RUN = ["--task", "SimpleWalkingEnv-v0", *TINY, "--workers", "2"]
 
 
-def cli(*args, cwd, check=True):
-    done = subprocess.run([*command(), *args], cwd=cwd, capture_output=True, text=True,
-                          timeout=600)  # fmt: skip
-    if check and done.returncode != 0:
-        raise AssertionError(f"codesign {' '.join(args)} failed:\n{done.stdout}\n{done.stderr}")
-    return done
-
-
-def all_exports(folder, cwd):
-    tables = ("bodies", "curves", "ppo", "steps", "generations")
-    return {t: cli("export", str(folder), "--table", t, cwd=cwd).stdout for t in tables}
-
-
 @pytest.fixture(scope="module")
 def place(tmp_path_factory):
     root = tmp_path_factory.mktemp("gymenv")
     (root / "simple_env.py").write_text(TUTORIAL)
     (root / "other").mkdir()
-    cli("run", "--task-module", "simple_env.py", *RUN, "--quiet", "--out", "whole", cwd=root)
+    codesign("run", "--task-module", "simple_env.py", *RUN, "--quiet", "--out", "whole", cwd=root)
     return root
 
 
 def test_the_tutorial_env_is_co_designed_and_shown_as_the_general_path(place):
-    shown = cli("show", str(place / "whole"), cwd=place / "other").stdout
+    shown = codesign("show", str(place / "whole"), cwd=place / "other").stdout
     assert "SimpleWalkingEnv-v0" in shown
     assert "finished" in shown
     assert "general path" in shown
-    exported = all_exports(place / "whole", place / "other")
+    exported = exports_from(place / "whole", place / "other")
     assert exported["bodies"].count("\n") == 1 + 5
     steps = [line.split(",") for line in exported["steps"].splitlines()[1:]]
     assert steps
-    rendered = cli("render", str(place / "whole"), "--best", "--out", "best.gif",
+    rendered = codesign("render", str(place / "whole"), "--best", "--out", "best.gif",
                    cwd=place / "other")  # fmt: skip
     assert "steps" in rendered.stdout
 
 
 def test_kill_9_and_resume_equals_the_uninterrupted_run(place):
-    args = [*command(), "run", "--task-module", "simple_env.py", *RUN, "--log", "plain",
-            "--out", "killed"]  # fmt: skip
-    proc = subprocess.Popen(args, cwd=place, stderr=subprocess.PIPE, stdout=subprocess.DEVNULL,
-                            text=True)  # fmt: skip
-    seen = []
-    with proc:
-        for line in proc.stderr:
-            seen.append(line)
-            if "generation 0:" in line:
-                break
-        else:
-            raise AssertionError("the run ended before the kill point:\n" + "".join(seen))
-        time.sleep(0.3)
-        os.kill(proc.pid, signal.SIGKILL)
-        proc.wait()
-    cli("resume", str(place / "killed"), "--workers", "1", "--quiet", cwd=place / "other")
-    assert all_exports(place / "killed", place) == all_exports(place / "whole", place)
+    args = ["run", "--task-module", "simple_env.py", *RUN, "--log", "plain", "--out",
+            "killed"]  # fmt: skip
+    kill_when(args, "generation 0:", cwd=place, pause=0.3)
+    codesign("resume", str(place / "killed"), "--workers", "1", "--quiet", cwd=place / "other")
+    assert exports_from(place / "killed", place) == exports_from(place / "whole", place)
 
 
 def test_a_body_trains_the_same_alone_and_in_a_shard(place, monkeypatch):
@@ -191,13 +161,13 @@ def test_an_env_without_a_body_or_a_step_limit_is_one_line(tmp_path):
     (tmp_path / "bad_env.py").write_text(
         TUTORIAL.replace("max_episode_steps=30", "max_episode_steps=None")
     )
-    done = cli("run", "--task-module", "bad_env.py", *RUN, "--out", "run", cwd=tmp_path,
+    done = codesign("run", "--task-module", "bad_env.py", *RUN, "--out", "run", cwd=tmp_path,
                check=False)  # fmt: skip
     assert done.returncode == 1
     assert "without max_episode_steps" in done.stderr.strip().splitlines()[-1]
     assert len(done.stderr.strip().splitlines()) == 1
     assert not (tmp_path / "run").exists()
-    nobody = cli("run", *RUN[:1], "CartPole-v1", *RUN[2:], "--out", "run", cwd=tmp_path,
+    nobody = codesign("run", *RUN[:1], "CartPole-v1", *RUN[2:], "--out", "run", cwd=tmp_path,
                  check=False)  # fmt: skip
     assert nobody.returncode == 1
     assert "unknown task 'CartPole-v1'" in nobody.stderr

@@ -2,12 +2,7 @@
 in its first segment, and a study with a cell that has no results, each give a report whose
 sections say what is missing, and never a traceback."""
 
-import os
-import signal
-import subprocess
-import time
-
-from helpers import TINY, command, run_cli
+from helpers import TINY, kill_when, run_cli
 from synthetic import make_run
 
 
@@ -24,15 +19,7 @@ def test_report_of_a_run_killed_in_its_first_segment(tmp_path):
     folder = tmp_path / "run"
     args = ["run", "--task", "Walker-v0", *TINY, "--workers", "1", "--log", "plain", "--out",
             str(folder)]  # fmt: skip
-    proc = subprocess.Popen([*command(), *args], stderr=subprocess.PIPE,
-                            stdout=subprocess.DEVNULL, text=True)  # fmt: skip
-    with proc:
-        for line in proc.stderr:
-            if "starting" in line:
-                break
-        time.sleep(0.5)
-        os.kill(proc.pid, signal.SIGKILL)
-        proc.wait()
+    kill_when(args, "starting")
     result = run_cli("report", str(folder), "--out", str(tmp_path / "report"))
     assert result.exit_code == 0, result.output
     assert "Not available" in (tmp_path / "report" / "report.md").read_text()

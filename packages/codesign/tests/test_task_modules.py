@@ -5,15 +5,11 @@ definition and bad modules are refused in one line, writing nothing. Every comma
 process of its own (this one never imports the modules: the registry of the tests that share
 it stays voxelgym's)."""
 
-import os
 import re
-import signal
-import subprocess
-import time
 from pathlib import Path
 
 import pytest
-from helpers import TINY, command
+from helpers import TINY, codesign, exports_from, kill_when
 
 MODULE = '''
 import voxelgym
@@ -40,20 +36,6 @@ def module_text(task_id="Riser-v0", register="voxelgym.add_task(RISER)"):
     return MODULE.format(task_id=task_id, register=register)
 
 
-def cli(*args, cwd, env=None, check=True):
-    done = subprocess.run([*command(), *args], cwd=cwd, capture_output=True, text=True,
-                          timeout=600, env={**os.environ, **(env or {})})  # fmt: skip
-    if check and done.returncode != 0:
-        raise AssertionError(f"codesign {' '.join(args)} failed:\n{done.stdout}\n{done.stderr}")
-    return done
-
-
-def folder_exports(folder, cwd, env=None):
-    """Every export of a run, each read by a `codesign export` process started in ``cwd``."""
-    tables = ("bodies", "curves", "ppo", "steps", "generations")
-    return {t: cli("export", str(folder), "--table", t, cwd=cwd, env=env).stdout for t in tables}
-
-
 @pytest.fixture(scope="module")
 def place(tmp_path_factory):
     """A module folder, the folder runs start in, another folder, and a run of the task
@@ -63,20 +45,22 @@ def place(tmp_path_factory):
     (root / "mods" / "my_tasks.py").write_text(module_text())
     for name in ("start", "elsewhere"):
         (root / name).mkdir()
-    cli("run", "--task-module", "../mods/my_tasks.py", *RUN, "--out", "run", cwd=root / "start")
+    codesign(
+        "run", "--task-module", "../mods/my_tasks.py", *RUN, "--out", "run", cwd=root / "start"
+    )
     return root
 
 
 def test_a_run_of_a_task_module_reopens_from_any_folder(place):
     run = place / "start" / "run"
     elsewhere = place / "elsewhere"
-    shown = cli("show", str(run), cwd=elsewhere).stdout
+    shown = codesign("show", str(run), cwd=elsewhere).stdout
     assert "Riser-v0" in shown
     assert "finished" in shown
-    exported = folder_exports(run, elsewhere)
+    exported = exports_from(run, elsewhere)
     assert exported["bodies"].count("\n") == 1 + 5
-    assert exported == folder_exports(run, place / "start")
-    out = cli("render", str(run), "--best", "--out", "robot.gif", cwd=elsewhere).stdout
+    assert exported == exports_from(run, place / "start")
+    out = codesign("render", str(run), "--best", "--out", "robot.gif", cwd=elsewhere).stdout
     steps = int(re.search(r"over (\d+) steps", out).group(1))
     assert 1 <= steps <= 40  # the module's episode length
     assert (elsewhere / "robot.gif").is_file()
@@ -86,21 +70,9 @@ def test_kill_9_and_resume_from_another_folder_equals_the_uninterrupted_run(plac
     start, elsewhere = place / "start", place / "elsewhere"
     args = ["run", "--task-module", str(place / "mods" / "my_tasks.py"), *RUN[:-1], "--log",
             "plain", "--out", "killed"]  # fmt: skip
-    proc = subprocess.Popen([*command(), *args], cwd=start, stderr=subprocess.PIPE,
-                            stdout=subprocess.DEVNULL, text=True)  # fmt: skip
-    seen = []
-    with proc:
-        for line in proc.stderr:
-            seen.append(line)
-            if "generation 0:" in line:
-                break
-        else:
-            raise AssertionError("the run ended before the kill point:\n" + "".join(seen))
-        time.sleep(0.3)
-        os.kill(proc.pid, signal.SIGKILL)
-        proc.wait()
-    cli("resume", str(start / "killed"), "--workers", "2", "--quiet", cwd=elsewhere)
-    assert folder_exports(start / "killed", elsewhere) == folder_exports(start / "run", elsewhere)
+    kill_when(args, "generation 0:", cwd=start, pause=0.3)
+    codesign("resume", str(start / "killed"), "--workers", "2", "--quiet", cwd=elsewhere)
+    assert exports_from(start / "killed", elsewhere) == exports_from(start / "run", elsewhere)
 
 
 def test_a_study_cell_with_a_task_module_equals_the_run(place):
@@ -110,20 +82,24 @@ def test_a_study_cell_with_a_task_module_equals_the_run(place):
         "L = 4\nU = 8\nI = 2\nc_star = 12.0\neval_interval = 2\ncheckpoint_every = 4\n\n"
         '[[grid]]\nschedule = ["adacontrol"]\nseed = [0]\n'
     )
-    cli("study", str(plan), "--out", "study", "--workers", "2", "--quiet", cwd=place / "start")
+    codesign(
+        "study", str(plan), "--out", "study", "--workers", "2", "--quiet", cwd=place / "start"
+    )
     cell = place / "start" / "study" / "runs" / "Riser-v0-adacontrol-seed0"
-    reference = folder_exports(place / "start" / "run", place / "elsewhere")
-    assert folder_exports(cell, place / "elsewhere") == reference
-    table = cli("study", "show", str(place / "start" / "study"), cwd=place / "elsewhere").stdout
+    reference = exports_from(place / "start" / "run", place / "elsewhere")
+    assert exports_from(cell, place / "elsewhere") == reference
+    table = codesign(
+        "study", "show", str(place / "start" / "study"), cwd=place / "elsewhere"
+    ).stdout
     assert "1/1 runs finished" in table
 
 
 def test_a_module_by_name_and_an_installed_packages_entry_point_train_the_same(place, tmp_path):
     path = {"PYTHONPATH": str(place / "mods")}
-    cli("run", "--task-module", "my_tasks", *RUN, "--out", str(tmp_path / "named"),
+    codesign("run", "--task-module", "my_tasks", *RUN, "--out", str(tmp_path / "named"),
         cwd=place / "elsewhere", env=path)  # fmt: skip
-    expected = folder_exports(place / "start" / "run", place / "elsewhere")
-    assert folder_exports(tmp_path / "named", tmp_path, env=path) == expected
+    expected = exports_from(place / "start" / "run", place / "elsewhere")
+    assert exports_from(tmp_path / "named", tmp_path, env=path) == expected
     plugin = tmp_path / "site"
     plugin.mkdir()
     (plugin / "plugged_tasks.py").write_text(module_text("Plugged-v0"))
@@ -132,24 +108,28 @@ def test_a_module_by_name_and_an_installed_packages_entry_point_train_the_same(p
     (info / "METADATA").write_text("Metadata-Version: 2.1\nName: plugged-tasks\nVersion: 0.1\n")
     (info / "entry_points.txt").write_text("[voxelgym.tasks]\nplugged = plugged_tasks\n")
     site = {"PYTHONPATH": str(plugin)}
-    cli("run", "--task", "Plugged-v0", *RUN[2:], "--out", str(tmp_path / "plugged"),
+    codesign("run", "--task", "Plugged-v0", *RUN[2:], "--out", str(tmp_path / "plugged"),
         cwd=tmp_path, env=site)  # fmt: skip
-    assert folder_exports(tmp_path / "plugged", place, env=site) == expected
+    assert exports_from(tmp_path / "plugged", place, env=site) == expected
 
 
 def test_a_changed_definition_is_refused_on_resume_and_reevaluate(tmp_path):
     module = tmp_path / "changing.py"
     module.write_text(module_text())
-    cli("run", "--task-module", str(module), *RUN, "--budget", "3", "--out", "run", cwd=tmp_path)
+    codesign(
+        "run", "--task-module", str(module), *RUN, "--budget", "3", "--out", "run", cwd=tmp_path
+    )
     module.write_text(module_text().replace("- (3.0 if unstable", "- (2.0 if unstable"))
     for verb in (["resume", "run"], ["reevaluate", "run", "--iterations", "4"]):
-        done = cli(*verb, cwd=tmp_path, check=False)
+        done = codesign(*verb, cwd=tmp_path, check=False)
         assert done.returncode == 1, done.stderr
         line = done.stderr.strip()
         assert len(line.splitlines()) == 1, line
         assert str(module) in line
         assert "changed: outcome" in line
-    assert "reevaluations\n" not in cli("show", "run", cwd=tmp_path).stdout  # readers still read
+    assert (
+        "reevaluations\n" not in codesign("show", "run", cwd=tmp_path).stdout
+    )  # readers still read
 
 
 @pytest.mark.parametrize(
@@ -169,7 +149,7 @@ def test_a_changed_definition_is_refused_on_resume_and_reevaluate(tmp_path):
 def test_bad_task_modules_are_one_line_and_write_nothing(tmp_path, given, text, message):
     if text is not None:
         (tmp_path / given).write_text(text)
-    done = cli("run", "--task-module", given, *RUN, "--out", "run", cwd=tmp_path, check=False)
+    done = codesign("run", "--task-module", given, *RUN, "--out", "run", cwd=tmp_path, check=False)
     assert done.returncode == 1
     lines = done.stderr.strip().splitlines()
     assert len(lines) == 1, done.stderr
@@ -181,7 +161,7 @@ def test_bad_task_modules_are_one_line_and_write_nothing(tmp_path, given, text, 
 def test_a_plan_with_a_missing_task_module_writes_nothing(tmp_path):
     plan = tmp_path / "plan.toml"
     plan.write_text('[base]\ntask = "Riser-v0"\ntask_module = "gone.py"\n\n[[grid]]\nseed = [0]\n')
-    done = cli("study", str(plan), "--out", "study", cwd=tmp_path, check=False)
+    done = codesign("study", str(plan), "--out", "study", cwd=tmp_path, check=False)
     assert done.returncode == 1
     assert "gone.py: no such file" in done.stderr
     assert not (tmp_path / "study").exists()

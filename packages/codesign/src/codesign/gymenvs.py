@@ -14,7 +14,6 @@ from __future__ import annotations
 
 import functools
 import inspect
-from collections.abc import Sequence
 
 import gymnasium as gym
 import numpy as np
@@ -43,31 +42,30 @@ def is_registry_task(task: str) -> bool:
     return True
 
 
+def _creator(task: str):
+    """The callable a registered env id builds its env with (its entry point, loaded)."""
+    entry = gym.spec(task).entry_point
+    return gym.envs.registration.load_env_creator(entry) if isinstance(entry, str) else entry
+
+
+def _parameters(task: str):
+    return inspect.signature(_creator(task)).parameters
+
+
 def body_env_spec(task: str) -> gym.envs.registration.EnvSpec | None:
     """The gymnasium spec of ``task`` if it is a registered env whose constructor takes a
     ``body``; ``None`` otherwise."""
     try:
         spec = gym.spec(task)
-    except gym.error.Error:
-        return None
-    entry = spec.entry_point
-    if isinstance(entry, str):
-        try:
-            entry = gym.envs.registration.load_env_creator(entry)
-        except (ImportError, AttributeError):
-            return None
-    try:
-        parameters = inspect.signature(entry).parameters
-    except (TypeError, ValueError):
+        parameters = _parameters(task)
+    except (gym.error.Error, ImportError, AttributeError, TypeError, ValueError):
         return None
     return spec if "body" in parameters else None
 
 
 def _takes(task: str, parameter: str) -> bool:
     """Whether the env's constructor takes ``parameter`` (or any keyword)."""
-    entry = gym.spec(task).entry_point
-    creator = gym.envs.registration.load_env_creator(entry) if isinstance(entry, str) else entry
-    parameters = inspect.signature(creator).parameters
+    parameters = _parameters(task)
     return parameter in parameters or any(
         p.kind is inspect.Parameter.VAR_KEYWORD for p in parameters.values()
     )
@@ -79,9 +77,7 @@ def fingerprint(task: str) -> dict[str, str]:
     source of the module that defines it."""
     import hashlib
 
-    spec = gym.spec(task)
-    entry = spec.entry_point
-    creator = gym.envs.registration.load_env_creator(entry) if isinstance(entry, str) else entry
+    creator = _creator(task)
     module = inspect.getmodule(creator)
     try:
         source = inspect.getsource(module) if module is not None else ""
@@ -89,7 +85,7 @@ def fingerprint(task: str) -> dict[str, str]:
         source = ""
     return {
         "entry_point": f"{creator.__module__}:{creator.__qualname__}",
-        "max_episode_steps": str(spec.max_episode_steps),
+        "max_episode_steps": str(gym.spec(task).max_episode_steps),
         "source": hashlib.sha256(source.encode()).hexdigest(),
     }
 
@@ -173,11 +169,4 @@ class SingleEnvVector:
             env.close()
 
 
-def member_envs(task: str, bodies: Sequence[np.ndarray], copies: int, action_shift: bool,
-                render_mode: str | None = None) -> list[SingleEnvVector]:  # fmt: skip
-    """One :class:`SingleEnvVector` per body (each body trains in a trainer of its own)."""
-    return [SingleEnvVector(task, b, copies, action_shift, render_mode=render_mode)
-            for b in bodies]  # fmt: skip
-
-
-__all__ = ["SingleEnvVector", "body_env_spec", "fingerprint", "is_registry_task", "member_envs"]
+__all__ = ["SingleEnvVector", "body_env_spec", "engine_path", "fingerprint", "is_registry_task"]

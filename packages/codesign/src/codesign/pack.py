@@ -148,18 +148,12 @@ def _tar_info(name: str, size: int) -> tarfile.TarInfo:
     return info
 
 
-def _inside(path: Path, folder: Path) -> bool:
-    return path.resolve().is_relative_to(folder.resolve())
-
-
 def pack(folder: str | Path, out: str | Path, slim: bool = False, force: bool = False):
     """Write a pack of the study or run ``folder`` to ``out`` (atomically) and say what it
     holds. ``slim`` keeps only the controllers that resuming reads."""
     folder, out = Path(folder), Path(out)
     if not folder.is_dir():
         raise StoreError(f"{folder} does not exist or is not a folder")
-    if _inside(out, folder):
-        raise StoreError(f"{out} is inside {folder}; write the pack outside the folder it packs")
     check_file(out, force, what="pack file")
     with tempfile.TemporaryDirectory(prefix="codesign-pack-") as scratch:
         kind, files, kept, left = _members(folder, slim, Path(scratch))

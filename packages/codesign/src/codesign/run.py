@@ -57,27 +57,26 @@ def start(folder, config: RunConfig, workers: int, reporter, pool=None) -> RunSu
     return _execute(store, workers, reporter, resumed=False, pool=pool)
 
 
-def check_task_unchanged(store: RunStore) -> None:
-    """A run of a task module's task goes on only with the definition it started with."""
+def check_resumable(store: RunStore, controllers: bool = True) -> None:
+    """A run goes on only with the task definition it started with (a task module's task)
+    and, with ``controllers``, with every controller resuming reads; the store is closed
+    when it cannot."""
     cfg = store.config
-    if cfg.task_module:
-        try:
+    try:
+        if cfg.task_module:
             tasks.check_unchanged(store.meta("task_fingerprint"), cfg.task, cfg.task_module,
                                   store.folder)  # fmt: skip
-        except StoreError:
-            store.close()
-            raise
+        if controllers:
+            store.check_controllers()
+    except StoreError:
+        store.close()
+        raise
 
 
 def resume(folder, workers: int, reporter, pool=None) -> RunSummary:
     """Continue a run folder (killed at any moment) with its stored config."""
     store = RunStore.open(folder)
-    check_task_unchanged(store)
-    try:
-        store.check_controllers()
-    except StoreError:
-        store.close()
-        raise
+    check_resumable(store)
     if store.meta("finished") != "1":
         try:
             preflight(store.config)
@@ -186,7 +185,7 @@ def reevaluate(
     """Retrain chosen bodies from scratch for ``iterations`` (strong control) and store their
     fitness, fitted true potential A and MI alpha; resumable like a run."""
     store = RunStore.open(folder)
-    check_task_unchanged(store)
+    check_resumable(store, controllers=False)  # it trains fresh controllers
     store.lock()
     try:
         store.remove_orphan_files()

@@ -145,13 +145,6 @@ def folder_lock(folder: Path):
     return file
 
 
-def task_fingerprint(task_id: str) -> str:
-    """The task's definition as a run records it (:func:`codesign.tasks.fingerprint_text`)."""
-    from codesign.tasks import fingerprint_text
-
-    return fingerprint_text(task_id)
-
-
 def resume_controllers(conn: sqlite3.Connection) -> set[str]:
     """File names (under ``controllers/``) of the committed controllers that resuming the run
     may read: those a later training step can train on. A run controller is read again only
@@ -215,6 +208,8 @@ class RunStore:
     @classmethod
     def create(cls, folder: str | Path, config: RunConfig, version: str) -> RunStore:
         """A new run folder; refuses a folder that already holds anything."""
+        from codesign.tasks import fingerprint_text
+
         folder = Path(folder)
         cls.check_new(folder)
         (folder / CONTROLLERS).mkdir(parents=True, exist_ok=True)
@@ -230,7 +225,7 @@ class RunStore:
                     ("codesign_version", version),
                     ("config", config.to_json()),
                     ("finished", "0"),
-                    ("task_fingerprint", task_fingerprint(config.task)),
+                    ("task_fingerprint", fingerprint_text(config.task)),
                 ],
             )
         return cls(folder, conn, config)
