@@ -151,3 +151,13 @@ def test_a_body_overlapping_the_terrain_is_refused_naming_task_and_cell():
     with pytest.raises(ValueError, match=r"Climber-v0: a 8x8 body at cell \(1, 1\) overlaps "
                        r"'pipe' at cell \(6, 8\)"):  # fmt: skip
         gym.make("voxelgym/Climber-v0", body=np.full((8, 8), 3))
+
+
+def test_a_body_holding_fixed_material_is_refused_naming_the_cell():
+    body = np.full((3, 3), 3)
+    body[1, 2] = 5
+    with pytest.raises(ValueError, match=r"Walker-v0: the robot body holds material 5 "
+                       r"\(fixed\) at row 1, column 2; fixed voxels are terrain"):  # fmt: skip
+        gym.make("voxelgym/Walker-v0", body=body)
+    with pytest.raises(ValueError, match="holds material 5"):
+        voxelgym.VoxelVectorEnv([body], "Walker-v0")

@@ -3,14 +3,17 @@
 packages' tasks load through the ``voxelgym.tasks`` entry-point group on first lookup.
 Each case runs in a fresh interpreter, so the suite's registry stays the 32 tasks."""
 
+import dataclasses
 import subprocess
 import sys
 import textwrap
 
+import numpy as np
 import pytest
 
 import voxelgym
 from voxelgym import taskspec as ts
+from voxelgym._tasks import task_world
 
 RISER = """
 import dataclasses
@@ -123,3 +126,30 @@ def test_the_fingerprint_follows_the_definition_not_the_function_object():
 def test_an_unknown_task_still_names_the_closest_ids():
     with pytest.raises(ValueError, match="did you mean Walker-v0"):
         voxelgym.task("Walkr-v0")
+
+
+@pytest.mark.parametrize("robot_at", [(100, 1), (150, 1), (-1, 1), (3, -2)])
+def test_a_robot_at_outside_its_world_is_refused_when_added(robot_at):
+    before = dict(ts.TASKS)
+    far = dataclasses.replace(ts.task("Walker-v0"), id="Far-v0", robot_at=robot_at)
+    with pytest.raises(
+        ValueError,
+        match=rf"Far-v0: robot_at \({robot_at[0]}, {robot_at[1]}\) "
+        r"is outside the world, whose cells are x = 0..99, y >= 0",
+    ):
+        voxelgym.add_task(far)
+    assert ts.TASKS == before
+    with pytest.raises(ValueError, match=r"Far-v0: robot_at .* is outside the world"):
+        task_world(far, np.full((5, 5), 3))  # a task registered without add_task: at build
+
+
+def test_a_task_whose_world_file_does_not_load_is_refused_when_added(tmp_path):
+    bad = tmp_path / "w.json"
+    bad.write_text(
+        '{"grid_width": 2, "grid_height": 1, "objects": {"a": {"indices": [5], '
+        '"types": [5], "neighbors": {}}}}'
+    )
+    spec = dataclasses.replace(ts.task("Walker-v0"), id="Bad-v0", world=str(bad))
+    with pytest.raises(ValueError, match="above the declared grid_height 1"):
+        voxelgym.add_task(spec)
+    assert "Bad-v0" not in ts.TASKS

@@ -131,6 +131,9 @@ def test_write_world_saves_a_file_read_world_loads(tmp_path):
          '"types": [5, 5], "neighbors": {}}}}', "objects.a: object 'a' is not connected"),
         ('{"grid_width": 2, "grid_height": 1, "objects": {"a": {"indices": [], '
          '"types": [], "neighbors": {}}}}', "field 'indices' is empty"),
+        ('{"grid_width": 2, "grid_height": 1, "objects": {"a": {"indices": [0, 2], '
+         '"types": [5, 5], "neighbors": {}}}}',
+         r"objects.a: index 2 is cell \(0, 1\), above the declared grid_height 1"),
     ],
 )  # fmt: skip
 def test_a_malformed_file_names_the_file_and_the_field(tmp_path, text, message):
@@ -140,6 +143,12 @@ def test_a_malformed_file_names_the_file_and_the_field(tmp_path, text, message):
         wf.read_world(path)
     assert str(path) in str(info.value)
     assert "\n" not in str(info.value)
+
+
+def test_grid_size_is_the_declared_size(tmp_path):
+    path = tmp_path / "w.json"
+    path.write_text('{"grid_width": 4, "grid_height": 3, "objects": {}}')
+    assert wf.grid_size(path) == (4, 3)
 
 
 def test_a_missing_file_is_one_line(tmp_path):

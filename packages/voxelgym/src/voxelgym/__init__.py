@@ -40,7 +40,11 @@ def add_task(spec: Task) -> type[VoxelEnv]:
     """Add a task of your own (:func:`voxelgym.taskspec.register_task`, the one way a task
     becomes known) and return its env class. Other processes know it once they import the
     module that adds it: codesign's ``--task-module``, or an entry point of the
-    ``voxelgym.tasks`` group in an installed package."""
+    ``voxelgym.tasks`` group in an installed package. A world file that does not load, or
+    a ``robot_at`` outside the world, is refused here, before registering."""
+    from voxelgym._tasks import check_placement
+
+    check_placement(spec)
     return ENV_CLASSES[taskspec.register_task(spec).id]
 
 

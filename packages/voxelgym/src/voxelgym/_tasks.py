@@ -41,8 +41,9 @@ def task_world(
 ) -> list[vs.WorldObject]:
     """The objects of ``spec``'s world with ``body`` placed as EvoGym places it.
 
-    ``layout`` moves named objects (a randomised reset). A body whose array overlaps an
-    occupied cell (EvoGym's rule: the whole array, empty cells included) is refused with
+    ``layout`` moves named objects (a randomised reset). A body holding material 5 (fixed,
+    terrain only), a ``robot_at`` outside the world, and a body whose array overlaps an
+    occupied cell (EvoGym's rule: the whole array, empty cells included) are refused with
     one line naming the task and the cell."""
     if isinstance(body, str | bytes) or body is None:
         raise ValueError(f"body must be a 2-D grid of material codes 0..4, got {body!r}")
@@ -56,10 +57,39 @@ def task_world(
             for o in objects
         ]
     robot = vs.WorldObject("robot", body, *spec.robot_at, connections)
+    fixed = np.argwhere(robot.structure == vs.constants.FIXED)
+    if fixed.size:
+        row, col = fixed[0]
+        raise ValueError(
+            f"{spec.id}: the robot body holds material 5 (fixed) at row {row}, column {col}; "
+            "fixed voxels are terrain: a body is made of 0 (empty), 1 (rigid), 2 (soft), "
+            "3 and 4 (actuators)"
+        )
+    check_placement(spec)
     if not robot.is_robot:
         raise ValueError("the robot body has no actuator (material 3 or 4): it cannot move")
     _check_free(spec, robot, objects)
     return [robot, *objects]
+
+
+@functools.cache
+def world_width(name: str) -> int:
+    """A world file's declared grid width (the cells a robot may start in)."""
+    path = Path(name)
+    return vs.worldfile.grid_size(path if path.parent != Path(".") else WORLDS / name)[0]
+
+
+def check_placement(spec: ts.Task) -> None:
+    """Refuse a task whose world file does not load, or whose ``robot_at`` (the body's
+    bottom-left cell) lies outside the world's width or below its floor."""
+    world_file(spec.world)
+    width = world_width(spec.world)
+    x, y = spec.robot_at
+    if not (0 <= x < width and y >= 0):
+        raise ValueError(
+            f"{spec.id}: robot_at ({x}, {y}) is outside the world, whose cells are "
+            f"x = 0..{width - 1}, y >= 0 ({spec.world})"
+        )
 
 
 def _check_free(spec: ts.Task, robot: vs.WorldObject, objects: Sequence[vs.WorldObject]):

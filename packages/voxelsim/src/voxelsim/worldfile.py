@@ -57,12 +57,22 @@ def parse_world(data: Any, source: str = "world") -> list[WorldObject]:
     if not isinstance(data, Mapping):
         raise WorldFileError(f"{source}: expected a JSON object at the top level")
     width = _positive_int(data, "grid_width", source)
-    _positive_int(data, "grid_height", source)
+    height = _positive_int(data, "grid_height", source)
     objects = data.get("objects")
     if not isinstance(objects, Mapping):
         raise WorldFileError(f"{source}: field 'objects' must be a mapping of name to object")
-    return [_parse_object(name, raw, width, f"{source}: objects.{name}") for name, raw in
-            objects.items()]  # fmt: skip
+    return [_parse_object(name, raw, width, height, f"{source}: objects.{name}")
+            for name, raw in objects.items()]  # fmt: skip
+
+
+def grid_size(path: str | Path) -> tuple[int, int]:
+    """A world file's declared ``(grid_width, grid_height)``: every object's cells lie in it
+    (:func:`read_world` refuses a cell outside)."""
+    data = _load(path)
+    if not isinstance(data, Mapping):
+        raise WorldFileError(f"{path}: expected a JSON object at the top level")
+    return _positive_int(data, "grid_width", str(path)), _positive_int(data, "grid_height",
+                                                                     str(path))  # fmt: skip
 
 
 def world_to_json(objects: Iterable[WorldObject]) -> dict[str, Any]:
@@ -139,7 +149,7 @@ def _int_list(raw: Mapping, field: str, where: str) -> list[int]:
     return values
 
 
-def _parse_object(name: str, raw: Any, width: int, where: str) -> WorldObject:
+def _parse_object(name: str, raw: Any, width: int, height: int, where: str) -> WorldObject:
     if not isinstance(raw, Mapping):
         raise WorldFileError(f"{where}: expected an object with indices, types and neighbors")
     indices = _int_list(raw, "indices", where)
@@ -155,6 +165,12 @@ def _parse_object(name: str, raw: Any, width: int, where: str) -> WorldObject:
         raise WorldFileError(f"{where}: field 'neighbors' must map each index to a list")
     if len(set(indices)) != len(indices) or min(indices) < 0:
         raise WorldFileError(f"{where}: 'indices' must be distinct integers >= 0")
+    if max(indices) >= width * height:
+        top = max(indices)
+        raise WorldFileError(
+            f"{where}: index {top} is cell ({top % width}, {top // width}), above the declared "
+            f"grid_height {height} (rows 0..{height - 1}); raise grid_height or move the object"
+        )
     bad = [t for t in types if t not in K.MATERIALS or t == K.EMPTY]
     if bad:
         raise WorldFileError(f"{where}: 'types' holds {bad[0]}, not a material 1..5")
