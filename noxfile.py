@@ -2,8 +2,9 @@
 
 Sessions: ``lint``, ``tests`` (per package), ``isolated`` (learncurve alone with only its
 runtime deps), ``integration`` (cross-package tests/ with everything installed), ``ray``
-(codesign's Ray backend with the ``ray`` extra) and ``bench`` (benchmarks; not run by
-default). Every install uses constraints.txt, which pins torch to the
+(codesign's Ray backend with the ``ray`` extra), ``bench`` (every benchmark at its own
+settings; not run by default) and ``bench_short`` (every benchmark on a small setting, so
+that each keeps running: in CI). Every install uses constraints.txt, which pins torch to the
 CPU build (a bare ``torch`` would pull a multi-GB CUDA build).
 
 Virtualenvs are made and filled by uv when it is installed (about 8x faster than pip here),
@@ -30,7 +31,23 @@ nox.options.default_venv_backend = "uv|virtualenv"
 os.environ.pop("PYTHONDONTWRITEBYTECODE", None)
 if "PIP_FIND_LINKS" in os.environ:
     os.environ.setdefault("UV_FIND_LINKS", os.environ["PIP_FIND_LINKS"])
-nox.options.sessions = ["lint", "tests", "isolated", "integration", "ray"]
+nox.options.sessions = ["lint", "tests", "isolated", "integration", "ray", "bench_short"]
+
+# Each benchmark's small setting (bench_short): a figure of every kind in seconds, not one to
+# quote. evosim_compat times EvoGym's side only with ``--evogym PYTHON`` (EVOGYM_PYTHON).
+SHORT = {
+    "ab_engine.py": ["--rounds", "1", "--tasks", "Walker-v0", "--worlds", "1"],
+    "env_throughput.py": ["--steps", "20", "--repeats", "1"],
+    "evosim_compat.py": ["--tasks", "Walker-v0", "--steps", "50", "--rounds", "1"],
+    "first_run.py": ["--rounds", "1", "--cold-rounds", "1", "--kernels", "3"],
+    "general_path.py": ["--bodies", "2", "--iterations", "2", "--rounds", "1"],
+    "learncurve_bench.py": ["--repeats", "3"],
+    "ppo_throughput.py": ["--iterations", "1", "--sizes", "1"],
+    "sim_breakdown.py": ["--tasks", "Walker-v0", "--steps", "20", "--repeats", "1"],
+    "sim_throughput.py": ["--steps", "20", "--tasks", "Walker-v0", "--repeats", "1"],
+    "spring_lanes.py": ["--task", "Walker-v0"],
+    "study_throughput.py": ["--rounds", "1", "--no-ray"],
+}
 nox.options.error_on_missing_interpreters = True
 
 
@@ -136,8 +153,9 @@ def integration(session: nox.Session) -> None:
 
 @nox.session
 def ray(session: nox.Session) -> None:
-    """codesign's Ray backend on a real local Ray instance: the ``ray`` extra installed, the
-    tests marked ``ray`` required (not skipped). The other sessions stay free of Ray."""
+    """codesign's Ray backend on a real local Ray instance and a real two-node cluster that
+    shares no folder: the ``ray`` extra installed, the tests marked ``ray`` required (not
+    skipped). The other sessions stay free of Ray."""
     install_packages(session, ["codesign"], extras="test,ray")
     session.run(
         "pytest", "packages/codesign/tests", "-m", "ray", *session.posargs,
@@ -145,9 +163,27 @@ def ray(session: nox.Session) -> None:
     )  # fmt: skip
 
 
+def _benchmarks(session: nox.Session, short: bool) -> None:
+    install_packages(session, PACKAGES)
+    scripts = sorted((ROOT / "benchmarks").glob("*.py"))
+    missing = {s.name for s in scripts} - set(SHORT)
+    if missing:
+        session.error(f"noxfile.SHORT has no small setting for {', '.join(sorted(missing))}")
+    evogym = os.environ.get("EVOGYM_PYTHON")
+    for script in scripts:
+        args = list(SHORT[script.name]) if short else []
+        if script.name == "evosim_compat.py" and evogym:
+            args += ["--evogym", evogym]
+        session.run("python", str(script.relative_to(ROOT)), *args, *session.posargs)
+
+
 @nox.session
 def bench(session: nox.Session) -> None:
-    """Run every benchmark script (prints figures; not part of CI)."""
-    install_packages(session, PACKAGES)
-    for script in sorted((ROOT / "benchmarks").glob("*.py")):
-        session.run("python", str(script.relative_to(ROOT)), *session.posargs)
+    """Every benchmark at its own settings: the figures docs/benchmarks.md quotes."""
+    _benchmarks(session, short=False)
+
+
+@nox.session
+def bench_short(session: nox.Session) -> None:
+    """Every benchmark on a small setting: each still runs and prints (CI)."""
+    _benchmarks(session, short=True)

@@ -70,7 +70,7 @@ def main() -> None:
             steps = max(args.steps // (b // 4), 20)
             vec = voxelgym.VoxelVectorEnv([BODY] * b, task)
             vec.reset(seed=0)
-            sim = vs.Simulator([vs.worlds.TASK_WORLDS[task](BODY)] * b)
+            sim = vs.Simulator([voxelgym.task_world(task, BODY)] * b)
             va = rng.uniform(0.6, 1.6, (steps, b, 11))
 
             def vector(vec=vec, va=va):

@@ -68,21 +68,29 @@ def rate(python: str, side: str, task: str, steps: int) -> float:
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--evogym", required=True, metavar="PYTHON")
+    ap.add_argument(
+        "--evogym", metavar="PYTHON", help="EvoGym's interpreter (else voxelgym's side alone)"
+    )
     ap.add_argument("--tasks", nargs="+", default=["Walker-v0", "Carrier-v0", "Climber-v0"])
     ap.add_argument("--steps", type=int, default=2000)
     ap.add_argument("--rounds", type=int, default=3)
     args = ap.parse_args()
     print(f"{'task':<16}{'EvoGym EvoSim':>15}{'voxelgym.evogym':>17}{'ratio':>8}  (steps/s, "
           f"median of {args.rounds} alternating rounds, one thread)")  # fmt: skip
+    if not args.evogym:
+        print("(no --evogym interpreter given: EvoGym's column and the ratio are left out)")
     for task in args.tasks:
         theirs, ours = [], []
         for r in range(args.rounds):
             order = ("evogym", "ours") if r % 2 == 0 else ("ours", "evogym")
-            for side in order:
+            for side in order if args.evogym else ("ours",):
                 python = args.evogym if side == "evogym" else sys.executable
                 (theirs if side == "evogym" else ours).append(rate(python, side, task, args.steps))
-        t, o = statistics.median(theirs), statistics.median(ours)
+        o = statistics.median(ours)
+        if not theirs:
+            print(f"{task:<16}{'-':>15}{o:>17,.0f}{'-':>8}", flush=True)
+            continue
+        t = statistics.median(theirs)
         print(f"{task:<16}{t:>15,.0f}{o:>17,.0f}{o / t:>7.1f}x", flush=True)
 
 

@@ -59,6 +59,8 @@ def main() -> None:
     parser.add_argument("--iterations", type=int, default=3)
     parser.add_argument("--rounds", type=int, default=3)
     args = parser.parse_args()
+    if args.iterations < 2:
+        parser.error("--iterations must be at least 2 (the first one is not timed)")
     folder = Path(tempfile.mkdtemp())
     (folder / "bench_walk.py").write_text(ENV)
     sys.path.insert(0, str(folder))

@@ -161,3 +161,27 @@ def test_a_body_holding_fixed_material_is_refused_naming_the_cell():
         gym.make("voxelgym/Walker-v0", body=body)
     with pytest.raises(ValueError, match="holds material 5"):
         voxelgym.VoxelVectorEnv([body], "Walker-v0")
+
+
+def glue(obj: vs.WorldObject) -> list[tuple[int, int]]:
+    """An object's glued cell pairs, full connectivity spelled out."""
+    pairs = obj.connections if obj.connections is not None else vs.full_connectivity(
+        obj.structure)  # fmt: skip
+    return sorted(tuple(sorted(map(int, p))) for p in pairs)
+
+
+@pytest.mark.parametrize("task", sorted(vs.worlds.TASK_WORLDS))
+def test_voxelsim_s_hand_built_worlds_equal_the_task_s_world_file(task):
+    """voxelsim builds four worlds by hand (it sits below voxelgym's world files): each must
+    be the world the task's file and robot_at make, object for object."""
+    by_hand = vs.worlds.TASK_WORLDS[task](BODY)
+    from_file = voxelgym.task_world(task, BODY)
+    assert sorted(o.name for o in by_hand) == sorted(o.name for o in from_file)
+    files = {o.name: o for o in from_file}
+    for obj in by_hand:
+        twin = files[obj.name]
+        assert (obj.x, obj.y) == (twin.x, twin.y), obj.name
+        np.testing.assert_array_equal(obj.structure, twin.structure)
+        assert glue(obj) == glue(twin), obj.name
+    built, twin = vs.build_world(by_hand), vs.build_world(from_file)
+    np.testing.assert_array_equal(built.pos0, twin.pos0)

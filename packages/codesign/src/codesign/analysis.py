@@ -17,6 +17,7 @@ from __future__ import annotations
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass, field
+from pathlib import Path
 
 import numpy as np
 from scipy import stats
@@ -124,6 +125,38 @@ def load(folder, mi_rule: str = DEFAULT_MI_RULE) -> RunData:
     for row in data.evaluations:
         data.final[row["body_id"]] = row
     return data
+
+
+def pseudo_steps(folder) -> list[dict]:
+    """Every stored pseudo step of an AdaControl run folder (none for another schedule), each
+    with what replaying its decision needs: ``run``, ``cfg``, ``generation``, ``step``,
+    ``budget``, ``stored_r`` (the ratio the run computed), ``ids`` (the generation's members
+    in body-id order), ``survivors`` (their ids), ``mask`` (survivor or not, per member) and
+    ``curves`` (each member's ``(iterations, returns)`` arrays up to the step's budget)."""
+    with RunStore.open(folder, readonly=True) as store:
+        cfg = store.config
+        if cfg.schedule != "adacontrol":
+            return []
+        curves = store.curves("run")
+        members: dict[int, list[int]] = {}
+        for row in store.evaluations():  # ordered by generation, body id
+            members.setdefault(row["generation"], []).append(row["body_id"])
+        stored = [st for st in store.pseudo_steps() if st["generation"] in members]
+    steps = []
+    for st in stored:
+        ids, budget = members[st["generation"]], st["budget"]
+        survivors = [int(x) for x in st["survivors"]]
+        prefixes = []
+        for body in ids:
+            points = [(it, value) for it, value in curves.get(body, []) if it <= budget]
+            prefixes.append((np.array([p[0] for p in points]), np.array([p[1] for p in points])))
+        steps.append({
+            "run": Path(folder).name, "cfg": cfg, "generation": st["generation"],
+            "step": st["step"], "budget": budget, "stored_r": st["ratio"], "ids": ids,
+            "survivors": survivors, "mask": np.array([i in set(survivors) for i in ids]),
+            "curves": prefixes,
+        })  # fmt: skip
+    return steps
 
 
 def group_runs(runs: Sequence[RunData]) -> dict[tuple[str, str], list[RunData]]:

@@ -57,7 +57,7 @@ class PPOConfig:
     seed: int = 1
     """Base seed; controller k of a population uses ``seed + k`` unless seeds are given."""
     # Where Stable-Baselines3's PPO differs from v1; the defaults are v1's. They exist to
-    # measure what each difference does (benchmarks/sb3_comparison.py --variant).
+    # measure what each difference does (analysis/sb3_comparison.py --variant).
     advantage_norm: str = "batch"
     """Advantages normalised over the whole rollout (``batch``, v1) or per minibatch
     (``minibatch``, SB3)."""

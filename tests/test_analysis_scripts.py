@@ -1,11 +1,15 @@
-"""benchmarks/mi_estimators.py on a small study: every pseudo step replayed under every
-estimator x rule, each run's stored r reproduced by its own estimator (issue 32); and
-benchmarks/ratio_anatomy.py on the same study: which statuses hold the mean alphas."""
+"""The reproduction analyses in analysis/ on a small study of analytic curves:
+mi_estimators (every pseudo step replayed under every estimator x rule, each run's stored r
+reproduced by its own estimator), ratio_anatomy (which statuses hold the mean alphas),
+ratio_robustness (bound fits and the leave-one-out swing of r), long_curves (each body's
+convergence and fits) and reproduction_claims (the paper's claims, with what is missing).
+sb3_comparison needs Stable-Baselines3 and trains; it is not run here."""
 
 from __future__ import annotations
 
 import csv
 import importlib.util
+import math
 from pathlib import Path
 
 import numpy as np
@@ -92,7 +96,7 @@ def small_study(tmp_path: Path):
 
 
 def load_script(name: str):
-    spec = importlib.util.spec_from_file_location(name, ROOT / "benchmarks" / f"{name}.py")
+    spec = importlib.util.spec_from_file_location(name, ROOT / "analysis" / f"{name}.py")
     script = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(script)
     return script
@@ -160,3 +164,58 @@ def test_the_replay_covers_every_step_and_reproduces_stored_ratios(tmp_path, cap
             lo, mid, hi = (float(r[f"gd_300_0.05_{rule}_{k}"]) for k in ("min", "median", "max"))
             assert lo <= mid <= hi
     assert figure.stat().st_size > 10_000
+
+
+def test_the_robustness_replay_reproduces_every_stored_ratio(tmp_path, capsys):
+    folder, cells = small_study(tmp_path)
+    out_csv = tmp_path / "robust.csv"
+    load_script("ratio_robustness").main([str(folder), "--csv", str(out_csv)])
+    with open(out_csv) as f:
+        rows = list(csv.DictReader(f))
+    exact = [c for c in cells if c.config.mi_fit == "exact"]
+    stored = []
+    for cell in exact:
+        with RunStore.open(folder / study.RUNS / cell.name, readonly=True) as store:
+            stored += store.pseudo_steps()
+    mine = [r for r in rows if r["run"] in {c.name for c in exact}]
+    assert len(mine) == len(stored) > 2
+    for r in mine:  # the exact fit replays its own run's r exactly
+        assert r["stored_r_matches"] == "True"
+        assert float(r["swing_paper"]) >= 1.0
+        assert int(r["linear"]) + int(r["saturated"]) <= int(r["members"]) == 8
+    assert "r_paper" in capsys.readouterr().out
+
+
+def test_long_curves_fits_every_body_of_a_run(tmp_path, capsys):
+    folder, cells = small_study(tmp_path)
+    run = folder / study.RUNS / cells[0].name
+    load_script("long_curves").main([str(run), "--out", str(tmp_path / "curves")])
+    with open(tmp_path / "curves.csv") as f:
+        rows = list(csv.DictReader(f))
+    with RunStore.open(run, readonly=True) as store:
+        assert [int(r["body_id"]) for r in rows] == sorted(store.curves("run"))
+    for r in rows:
+        A, alpha = AnalyticTrainer.params(int(r["body_id"]))
+        if A == 0:
+            assert r["paper_status"] == "flat"
+        elif r["paper_status"] == "ok":  # the exact fit finds the curve's own parameters
+            assert float(r["paper_alpha"]) == pytest.approx(alpha, rel=1e-3)
+            assert float(r["paper_A"]) == pytest.approx(A, rel=1e-3)
+    assert (tmp_path / "curves.png").stat().st_size > 10_000
+    assert "convergence iteration: mean" in capsys.readouterr().out
+
+
+def test_the_claims_say_what_is_missing_without_re_evaluations(tmp_path, capsys):
+    import json
+
+    folder, _cells = small_study(tmp_path)
+    out = tmp_path / "claims.json"
+    load_script("reproduction_claims").main([str(folder), "--json", str(out)])
+    claims = json.loads(out.read_text())
+    assert claims["4"]["all"]["n"] == 0  # MI vs true potential: no body re-evaluated
+    assert len(claims["3"]) == 2  # one group per estimator: survivors' MI per generation
+    for trace in claims["3"].values():
+        assert trace["generations"] == [0, 1]
+        assert all(v > 0 for v in trace["survivor_mi_run_curves"])
+        assert all(math.isnan(v) for v in trace["survivor_mi_strong_curves"])  # none re-run
+    assert f"wrote {out}" in capsys.readouterr().out

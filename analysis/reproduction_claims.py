@@ -6,7 +6,7 @@ report groups (task, search, schedule, MI rule, r_thr); seeds of a group are poo
 claim pools bodies and averaged where it compares runs. MI is fitted under the robust rule
 (``adacontrol.mi``) unless ``--mi-rule paper``.
 
-    python benchmarks/reproduction_claims.py /work/studies/reduced --json claims.json
+    python analysis/reproduction_claims.py /work/studies/reduced --json claims.json
 """
 
 from __future__ import annotations
@@ -21,6 +21,13 @@ import morph_evolve as me
 from codesign import analysis as an
 from codesign.report import expand_studies
 from codesign.store import RunStore
+
+
+def finite_mean(values) -> float:
+    """The mean of the finite values, NaN when there are none (a claim without its data)."""
+    values = np.asarray(values, dtype=float)
+    finite = values[np.isfinite(values)]
+    return float(finite.mean()) if finite.size else math.nan
 
 
 def fmt(x: float, digits: int = 3) -> str:
@@ -57,7 +64,7 @@ def plan_view(run: an.RunData, top: float) -> an.RunData:
 
     from codesign.run import choose_bodies
 
-    with RunStore.open(run.folder) as store:
+    with RunStore.open(run.folder, readonly=True) as store:
         chosen = set(choose_bodies(store, top, None))
     return replace(run, reeval={b: v for b, v in run.reeval.items() if b in chosen})
 
@@ -74,7 +81,7 @@ def claims(all_runs: list[an.RunData], top: float) -> dict:
         weak = [v for r in rs for v in an.weak_vs_true(r)["weak"]]
         true = [v for r in rs for v in an.weak_vs_true(r)["true"]]
         _, p, n = an.paired_t(weak, true)
-        diff = float(np.nanmean(np.array(true) - np.array(weak))) if n else math.nan
+        diff = float(finite_mean(np.array(true) - np.array(weak))) if n else math.nan
         out["1"][key[1]] = {"n": n, "true_minus_weak": diff, "p": p}
     # 2: survivor ranking against perfect selection
     out["2"] = {}
@@ -92,10 +99,10 @@ def claims(all_runs: list[an.RunData], top: float) -> dict:
     for key, rs in every.items():
         per = [an.mi_per_generation(r) for r in rs]
         gens = sorted({d["generation"] for p in per for d in p})
-        mean_run = [float(np.nanmean([d["survivor_mi"] for p in per for d in p
+        mean_run = [float(finite_mean([d["survivor_mi"] for p in per for d in p
                                       if d["generation"] == g])) for g in gens]  # fmt: skip
         strong = [survivor_true_mi(r) for r in rs]
-        mean_strong = [float(np.nanmean([s.get(g, math.nan) for s in strong])) for g in gens]
+        mean_strong = [float(finite_mean([s.get(g, math.nan) for s in strong])) for g in gens]
         out["3"][key[1]] = {
             "generations": gens,
             "survivor_mi_run_curves": mean_run,
@@ -118,7 +125,7 @@ def claims(all_runs: list[an.RunData], top: float) -> dict:
         iters = [an.total_iterations(r) for r in rs]
         m, s = an.mean_std(best)
         out["5"][key[1]] = {"best_true_mean": m, "best_true_std": s, "seeds": len(rs),
-                            "iterations": float(np.nanmean(iters))}  # fmt: skip
+                            "iterations": float(finite_mean(iters))}  # fmt: skip
     # 6: diversity of the top 5 % (over all runs of the study)
     div = an.high_performer_diversity(runs)
     out["6"] = {k[1]: v for k, v in div["groups"].items()}
@@ -145,7 +152,7 @@ def claims(all_runs: list[an.RunData], top: float) -> dict:
     for key, rs in [(("all", "all"), runs), *groups.items()]:
         mi, cow = [], []
         for r in rs:
-            with RunStore.open(r.folder) as store:
+            with RunStore.open(r.folder, readonly=True) as store:
                 last = {e["body_id"]: e for e in store.episodes("reeval")}
             for b, e in last.items():
                 if b in r.reeval and e["episode_return"] > 0:
@@ -199,14 +206,14 @@ def report(c: dict) -> None:
     )
 
 
-def main() -> None:
+def main(argv: list[str] | None = None) -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("folders", nargs="+")
     ap.add_argument("--json")
     ap.add_argument("--mi-rule", default="robust", choices=["robust", "paper"])
     ap.add_argument("--top", type=float, default=0.25,
                     help="the plan's re-evaluated fraction (reduced plan: 0.25)")  # fmt: skip
-    args = ap.parse_args()
+    args = ap.parse_args(argv)
     runs = [an.load(f, args.mi_rule) for f in expand_studies(args.folders)]
     c = claims(runs, args.top)
     report(c)

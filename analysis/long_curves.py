@@ -6,7 +6,7 @@ its curve first came within 5 % of its peak (``learncurve.convergence_iteration`
 fit ``A tanh(alpha C / C*)`` under both MI rules with learncurve's status; draws every curve
 with its fit into ``--out`` (PNG) and writes the table as CSV next to it.
 
-    python benchmarks/long_curves.py studies/carrier3000 --out docs/reproduction/carrier3000
+    python analysis/long_curves.py studies/carrier3000 --out docs/reproduction/carrier3000
 """
 
 from __future__ import annotations
@@ -23,12 +23,12 @@ import learncurve as lc
 from codesign.store import RunStore
 
 
-def main() -> None:
+def main(argv: list[str] | None = None) -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("run")
     ap.add_argument("--out", required=True, help="path without extension for .png and .csv")
-    args = ap.parse_args()
-    with RunStore.open(args.run) as store:
+    args = ap.parse_args(argv)
+    with RunStore.open(args.run, readonly=True) as store:
         cfg = store.config
         curves = store.curves("run")
     rows = []
@@ -82,7 +82,8 @@ def main() -> None:
                         label=f"{rule}: {r[f'{rule}_status']} a={alpha:.3g}")  # fmt: skip
         ax.axvline(r["convergence_iteration"], color="C3", ls=":", lw=1)
         ax.set_title(f"body {r['body_id']}", fontsize=9)
-        ax.legend(fontsize=6)
+        if ax.get_legend_handles_labels()[0]:  # a flat curve has no fit to label
+            ax.legend(fontsize=6)
     for ax in axes[-1]:
         ax.set_xlabel("PPO iteration")
     fig.tight_layout()

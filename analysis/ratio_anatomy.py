@@ -9,7 +9,7 @@ r under ``learners`` (this toolkit's rule: only curves that rose count). The fig
 for the first and the last generation of each run, every member's curve up to its budget,
 coloured by its fit status, survivors thick.
 
-    python benchmarks/ratio_anatomy.py /work/studies/paper-scale --csv a.csv --figure a.png
+    python analysis/ratio_anatomy.py /work/studies/paper-scale --csv a.csv --figure a.png
 """
 
 from __future__ import annotations
@@ -33,7 +33,7 @@ COLOURS = {"ok": "tab:green", "linear": "tab:blue", "saturated": "tab:red",
 
 def generations(folder: Path) -> tuple[object, list[dict]]:
     """The run's config and one row per generation (its members' stored fits)."""
-    with RunStore.open(folder) as store:
+    with RunStore.open(folder, readonly=True) as store:
         cfg = store.config
         steps = store.pseudo_steps()
         evaluations = store.evaluations()
@@ -92,7 +92,7 @@ def draw(folders: list[Path], path: str) -> None:
 
     fig, axes = plt.subplots(len(folders), 2, figsize=(11, 3.6 * len(folders)), squeeze=False)
     for row_axes, folder in zip(axes, folders, strict=True):
-        with RunStore.open(folder) as store:
+        with RunStore.open(folder, readonly=True) as store:
             curves = store.curves("run")
             evaluations = store.evaluations()
         gens = sorted({e["generation"] for e in evaluations})

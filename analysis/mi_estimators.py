@@ -9,7 +9,7 @@ median, range and the share of seeds that would train on, r > r_thr), a summary 
 the decision flips against the exact fit's, and checks that each run's own estimator
 reproduces its stored r. Writes the rows to ``--csv`` and a figure to ``--figure`` if given.
 
-    python benchmarks/mi_estimators.py /work/studies/paper-scale --figure mi.png --csv mi.csv
+    python analysis/mi_estimators.py /work/studies/paper-scale --figure mi.png --csv mi.csv
 """
 
 from __future__ import annotations
@@ -17,52 +17,15 @@ from __future__ import annotations
 import argparse
 import csv
 import math
-from pathlib import Path
 
 import numpy as np
 
 import adacontrol as ac
 import learncurve as lc
+from codesign import analysis as an
 from codesign.report import expand_studies
-from codesign.store import RunStore
 
 RULES = ac.mi.MI_RULES  # every rule adacontrol knows, the toolkit's own included
-
-
-def steps_of(folder: Path) -> list[dict]:
-    """Every stored pseudo step of an AdaControl run, with its members' curve prefixes."""
-    with RunStore.open(folder) as store:
-        cfg = store.config
-        if cfg.schedule != "adacontrol":
-            return []
-        curves = store.curves("run")
-        members: dict[int, list[int]] = {}
-        for row in store.evaluations():  # ordered by generation, body id
-            members.setdefault(row["generation"], []).append(row["body_id"])
-        steps = [s for s in store.pseudo_steps() if s["generation"] in members]
-    out = []
-    for st in steps:
-        ids = members[st["generation"]]
-        budget = st["budget"]
-        prefix = []
-        for b in ids:
-            pts = [(it, v) for it, v in curves.get(b, []) if it <= budget]
-            prefix.append((np.array([p[0] for p in pts]), np.array([p[1] for p in pts])))
-        surv = {int(x) for x in st["survivors"]}
-        out.append(
-            {
-                "run": folder.name,
-                "cfg": cfg,
-                "generation": st["generation"],
-                "step": st["step"],
-                "budget": budget,
-                "stored_r": st["ratio"],
-                "ids": ids,
-                "mask": np.array([i in surv for i in ids]),
-                "curves": prefix,
-            }
-        )
-    return out
 
 
 def ratio(alphas: np.ndarray, mask: np.ndarray, rule: str) -> float:
@@ -273,7 +236,7 @@ def main(argv: list[str] | None = None) -> None:
     seeds = range(args.seeds)
     rows = []
     for folder in expand_studies(args.folders):
-        for step in steps_of(folder):
+        for step in an.pseudo_steps(folder):
             rows.append(analyse(step, settings, seeds))
             print(
                 f"replayed {folder.name} generation {step['generation']} C {step['budget']}",

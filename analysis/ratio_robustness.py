@@ -7,7 +7,7 @@ sit at a bound (linear or saturated), r under the paper's rule, r with the bound
 out, r under the robust rule, and whether each would train on (r > r_thr). Writes the rows to
 ``--csv`` if given.
 
-    python benchmarks/ratio_robustness.py /work/studies/reduced --csv ratio.csv
+    python analysis/ratio_robustness.py /work/studies/reduced --csv ratio.csv
 """
 
 from __future__ import annotations
@@ -15,48 +15,13 @@ from __future__ import annotations
 import argparse
 import csv
 import math
-from pathlib import Path
 
 import numpy as np
 
 import adacontrol as ac
-from codesign import study
+from codesign import analysis as an
+from codesign.report import expand_studies
 from codesign.store import RunStore
-
-
-def run_folders(paths: list[str]) -> list[Path]:
-    out: list[Path] = []
-    for p in map(Path, paths):
-        out += study.run_folders(p) if study.is_study(p) else [p]
-    return out
-
-
-def steps_of(folder: Path) -> list[dict]:
-    """Every stored pseudo step of an AdaControl run, with its members' curves."""
-    with RunStore.open(folder) as store:
-        cfg = store.config
-        if cfg.schedule != "adacontrol":
-            return []
-        curves = store.curves("run")
-        steps = store.pseudo_steps()
-        members: dict[int, list[int]] = {}
-        for row in store.evaluations():  # ordered by generation, body id
-            members.setdefault(row["generation"], []).append(row["body_id"])
-    out = []
-    for st in steps:
-        generation, budget, stored_r = st["generation"], st["budget"], st["ratio"]
-        ids = members[generation]
-        surv = [int(x) for x in st["survivors"]]
-        prefix = []
-        for b in ids:
-            pts = [(it, v) for it, v in curves.get(b, []) if it <= budget]
-            prefix.append(([p[0] for p in pts], [p[1] for p in pts]))
-        out.append(
-            {"run": folder.name, "cfg": cfg, "generation": generation, "step": st["step"],
-             "budget": budget, "stored_r": stored_r, "ids": ids, "survivors": surv,
-             "curves": prefix}
-        )  # fmt: skip
-    return out
 
 
 def leave_one_out_swing(alphas: np.ndarray, survivors: np.ndarray, rule: str) -> float:
@@ -105,17 +70,17 @@ def analyse(step: dict) -> dict:
     return row
 
 
-def main() -> None:
+def main(argv: list[str] | None = None) -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("folders", nargs="+")
     ap.add_argument("--csv")
-    args = ap.parse_args()
+    args = ap.parse_args(argv)
     rows = []
-    for folder in run_folders(args.folders):
-        with RunStore.open(folder) as store:
+    for folder in expand_studies(args.folders):
+        with RunStore.open(folder, readonly=True) as store:
             if store.config.mi_rule != "paper":
                 continue  # the comparison replays the paper rule's own steps
-        rows += [analyse(s) for s in steps_of(folder)]
+        rows += [analyse(s) for s in an.pseudo_steps(folder)]
     if not rows:
         raise SystemExit("no pseudo steps of paper-rule AdaControl runs in those folders")
     print(f"{'run':44s} gen step  C  lin sat sv@b  r_paper r_ident r_robust  on(p/i/r)")

@@ -18,7 +18,7 @@ t-test between the learners; writes ``curves.csv`` and ``sb3_vs_ppo_lite.png`` t
 
 SB3 is a benchmark-only dependency (``pip install stable-baselines3==2.9.2``).
 
-    python benchmarks/sb3_comparison.py --out docs/reproduction/sb3 --seeds 8
+    python analysis/sb3_comparison.py --out docs/reproduction/sb3 --seeds 8
 """
 
 from __future__ import annotations
@@ -217,7 +217,7 @@ def summarise(results: dict, tasks, iterations: int, out: Path, learners) -> Non
     print(f"wrote {out / 'curves.csv'} and {out / 'sb3_vs_ppo_lite.png'}")
 
 
-def main() -> None:
+def main(argv: list[str] | None = None) -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--out", default="sb3_comparison")
     ap.add_argument("--tasks", nargs="+", default=["Walker-v0", "Carrier-v0"])
@@ -227,7 +227,7 @@ def main() -> None:
     ap.add_argument("--workers", type=int, default=os.cpu_count() or 1)
     ap.add_argument("--variant", action="append", default=[],
                     help="ppo-lite with one SB3 setting too, e.g. value_loss=sb3")  # fmt: skip
-    args = ap.parse_args()
+    args = ap.parse_args(argv)
     learners = ["ppo-lite", "sb3", *(f"ppo-lite+{v}" for v in args.variant)]
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
