@@ -267,13 +267,6 @@ def check_shape(text: str, task: str) -> None:
         )
 
 
-def task_ids() -> tuple[str, ...]:
-    """Every task voxelgym's registry holds (importing voxelgym, so only when needed)."""
-    import voxelgym
-
-    return tuple(voxelgym.TASKS)
-
-
 def check_task(name: str, module: str = "") -> None:
     """A ConfigError naming the closest known tasks unless ``name`` is a registered task."""
     import voxelgym

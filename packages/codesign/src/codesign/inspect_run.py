@@ -8,7 +8,7 @@ import math
 from pathlib import Path
 
 from codesign.gymenvs import engine_path
-from codesign.store import PPO_STATS, RunStore
+from codesign.store import PPO_STATS, RunStore, best_evaluation
 
 MATERIAL_CHARS = {0: ".", 1: "R", 2: "S", 3: "H", 4: "V", 5: "F"}
 MATERIAL_STYLES = {
@@ -27,7 +27,7 @@ def summary(store: RunStore) -> dict:
     evals = store.evaluations()
     bodies = store.bodies()
     last = max(gens) if gens else None
-    best = max(evals, key=lambda r: (r["fitness"], -r["body_id"]), default=None)
+    best = best_evaluation(evals)
     steps = store.pseudo_steps()
     in_progress = {b: lvl for b, (lvl, _) in store.controllers("run").items()}
     return {

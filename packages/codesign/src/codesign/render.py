@@ -9,7 +9,7 @@ from pathlib import Path
 import numpy as np
 
 from codesign.engine import one_thread
-from codesign.store import RunStore, StoreError
+from codesign.store import RunStore, StoreError, best_body
 from codesign.training import _load, evaluation_episode, member_envs, ppo_config
 from voxelsim.constants import MATERIAL_COLORS
 
@@ -18,15 +18,15 @@ VOXEL_COLORS = {  # voxelsim's colour of each robot material, as matplotlib take
 }
 
 
-def best_body(store: RunStore) -> int:
-    """The body with the highest final fitness (true potential when re-evaluated)."""
+def chosen_body(store: RunStore) -> int:
+    """The body ``render`` shows by default: the best by true potential when re-evaluated,
+    else by the highest fitness it was selected with (:func:`store.best_body`'s rule)."""
     reev = store.reevaluations()
-    if reev:
-        return max(reev, key=lambda b: (reev[b]["fitness"], -b))
-    last = {r["body_id"]: r["fitness"] for r in store.evaluations()}
-    if not last:
+    best = (best_body({b: r["fitness"] for b, r in reev.items()}) if reev
+            else best_body({r["body_id"]: r["fitness"] for r in store.evaluations()}))  # fmt: skip
+    if best is None:
         raise StoreError(f"{store.folder} has no evaluated bodies yet")
-    return max(last, key=lambda b: (last[b], -b))
+    return best[0]
 
 
 def controller_for(store: RunStore, body: int, iterations: int | None) -> tuple[str, Path, int]:
@@ -56,7 +56,7 @@ def animate(folder, body: int | None, iterations: int | None, out, every: int = 
 
     with RunStore.open(folder, readonly=True) as store:
         cfg = store.config
-        body = best_body(store) if body is None else int(body)
+        body = chosen_body(store) if body is None else int(body)
         bodies = store.bodies()
         if body not in bodies:
             raise StoreError(f"no body {body} in {store.folder}")

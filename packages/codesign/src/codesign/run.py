@@ -21,7 +21,7 @@ from codesign.config import ConfigError, RunConfig
 from codesign.curvetrainer import StoredTrainer
 from codesign.errors import StoreError, WorkerError
 from codesign.pool import executor
-from codesign.store import RunStore
+from codesign.store import RunStore, best_body
 
 
 @contextmanager
@@ -126,9 +126,11 @@ def _execute(store: RunStore, workers: int, reporter, resumed: bool, pool=None) 
                         )
                 else:
                     store.commit_generation(gen, record, ids, evaluations, cumulative)
-                for m in ids:
-                    if record.fitness[m] > best[0]:
-                        best = (record.fitness[m], m)
+                seen = {m: record.fitness[m] for m in ids}
+                if best[1] is not None:
+                    seen[best[1]] = max(best[0], seen.get(best[1], -math.inf))
+                body, fitness = best_body(seen) or (None, -math.inf)
+                best = (fitness, body)
                 reporter.generation_done(
                     gen,
                     {

@@ -15,7 +15,7 @@ import json
 import math
 import os
 import sqlite3
-from collections.abc import Iterable, Sequence
+from collections.abc import Iterable, Mapping, Sequence
 from contextlib import contextmanager
 from pathlib import Path
 
@@ -115,6 +115,29 @@ def _transaction(conn: sqlite3.Connection):
         conn.execute("ROLLBACK")
         raise
     conn.execute("COMMIT")
+
+
+def best_body(fitness: Mapping[int, float | None]) -> tuple[int, float] | None:
+    """The body of highest fitness in ``fitness`` (body id -> fitness; ``None`` and NaN are
+    no fitness), ties going to the lowest id, with its fitness; ``None`` when none has one.
+    The one rule every command uses for "the best body"."""
+    scored = {b: f for b, f in fitness.items() if f is not None and not math.isnan(f)}
+    if not scored:
+        return None
+    body = max(scored, key=lambda b: (scored[b], -b))
+    return body, scored[body]
+
+
+def best_evaluation(evaluations: Iterable[dict]) -> dict | None:
+    """The evaluation row (``body_id``, ``fitness``, ...) of :func:`best_body`, over every
+    generation's rows: the highest fitness any body was selected with."""
+    rows: dict[int, dict] = {}
+    for row in evaluations:
+        known = rows.get(row["body_id"])
+        if row["fitness"] is not None and (known is None or row["fitness"] > known["fitness"]):
+            rows[row["body_id"]] = row
+    best = best_body({b: r["fitness"] for b, r in rows.items()})
+    return rows[best[0]] if best else None
 
 
 def check_free(folder: Path, marker: str, holds: str, resume: str) -> None:

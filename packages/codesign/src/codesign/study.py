@@ -28,7 +28,15 @@ from codesign._version import __version__
 from codesign.config import RunConfig
 from codesign.errors import WorkerError
 from codesign.segcache import CACHE_DIR, CachedExecutor, CacheStats, SegmentCache
-from codesign.store import DB_NAME, LOCK_NAME, RunStore, StoreError, check_free, folder_lock
+from codesign.store import (
+    DB_NAME,
+    LOCK_NAME,
+    RunStore,
+    StoreError,
+    best_evaluation,
+    check_free,
+    folder_lock,
+)
 
 FORMAT = "codesign-study/1"
 PLAN_FILE = "plan.toml"
@@ -237,8 +245,8 @@ def run_status(folder: Path, cell: plans.Cell, plan: plans.StudyPlan) -> RunStat
             for kind in ("run", "reeval")
             for level, _ in store.controllers(kind).values()
         )
-        fitness = [r["fitness"] for r in store.evaluations() if r["fitness"] is not None]
-        status.best_fitness = max(fitness, default=-math.inf)
+        best = best_evaluation(store.evaluations())
+        status.best_fitness = best["fitness"] if best else -math.inf
         status.reevaluated = len(store.reevaluations())
         trained = store.meta("finished") == "1"
     done_reeval = plan.reevaluate is None or status.reevaluated >= status.reevaluations_needed

@@ -20,7 +20,6 @@ import voxelsim as vs
 from voxelgym import _observe
 from voxelgym import taskspec as ts
 
-UNSTABLE_PENALTY = 3.0
 OBS_BOUND = 100.0
 WORLDS = Path(str(resources.files("voxelgym") / "worlds"))
 

@@ -12,7 +12,7 @@ from __future__ import annotations
 
 import difflib
 from collections.abc import Callable, Sequence
-from dataclasses import dataclass, field, fields
+from dataclasses import dataclass, fields
 from typing import Any
 
 import numpy as np
@@ -194,7 +194,6 @@ class Task:
     values: Callable[[Any], Sequence[float]] | None = None
     n_values: int = 0
     tracked: tuple[str, ...] = ("robot",)
-    extras: dict = field(default_factory=dict, compare=False)
 
     @property
     def randomised(self) -> bool:

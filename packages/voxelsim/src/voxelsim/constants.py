@@ -4,7 +4,6 @@ import math
 
 EMPTY, RIGID, SOFT, H_ACT, V_ACT, FIXED = 0, 1, 2, 3, 4, 5
 MATERIALS = (EMPTY, RIGID, SOFT, H_ACT, V_ACT, FIXED)
-MATERIAL_NAMES = {0: "empty", 1: "rigid", 2: "soft", 3: "H-actuator", 4: "V-actuator", 5: "fixed"}
 # How every picture of the toolkit draws each material (sRGB, EvoGym-like): white for empty.
 MATERIAL_COLORS = {
     EMPTY: (255, 255, 255),

@@ -7,8 +7,9 @@ import math
 VOXEL = 0.1  # EvoGym's VOXEL_SIZE: goals are written as cells * VOXEL, as EvoGym writes them
 PENALTY = 3.0  # an unstable step (EvoGym's "SIMULATION UNSTABLE")
 
-# Measurement layout every task starts with: Com("robot") -> before[0], before[1]
-RX, RY = 0, 1
+# Measurement layout every task starts with: Com("robot") -> before[0], before[1]; the
+# tasks that measure the robot's Heading next read it at HEADING
+RX, RY, HEADING = 0, 1, 2
 
 
 def upright(heading: float, margin: float = 0.0) -> bool:

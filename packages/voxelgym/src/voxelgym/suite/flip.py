@@ -2,10 +2,8 @@
 
 import math
 
-from voxelgym.suite._common import PENALTY, RX, VOXEL
+from voxelgym.suite._common import HEADING, PENALTY, RX, VOXEL
 from voxelgym.taskspec import Com, Heading, Orientation, Relative, Task, register_task
-
-HEADING = 2  # measurements: Com(robot) x, y, then its Heading
 
 
 class Flips:

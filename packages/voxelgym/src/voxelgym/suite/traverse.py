@@ -5,7 +5,7 @@ right."""
 
 import math
 
-from voxelgym.suite._common import PENALTY, RX, RY, VOXEL, upright
+from voxelgym.suite._common import HEADING, PENALTY, RX, RY, VOXEL, upright
 from voxelgym.taskspec import (
     Com,
     FloorSight,
@@ -17,8 +17,6 @@ from voxelgym.taskspec import (
     Velocity,
     register_task,
 )
-
-HEADING = 2  # measurements: Com(robot) x, y, then its Heading
 
 
 def stairs(goal_x=None, window=None, fall_y=None):
