@@ -206,3 +206,58 @@ def _pack_of(folder, tmp_path):
     archive = tmp_path / f"{folder.name}.pack"
     packs.pack(folder, archive)
     return archive
+
+
+def test_a_study_packed_in_parts_unpacks_whole_and_keeps_finished_parts_untouched(
+    plan_file, whole, tmp_path
+):
+    """Finished runs go in parts beside the study's pack, written when they finish; packing
+    again leaves a part whose run did not change untouched; unpack puts them back."""
+    killed = tmp_path / "killed"
+    kill_study_mid_way(plan_file, killed)
+    assert not any(s.finished for s in studies.statuses(killed))
+    archive = tmp_path / "packs" / "study.pack"
+    archive.parent.mkdir()
+    out = codesign("study", "pack", str(killed), str(archive), "--slim", "--parts").stdout
+    assert "0 finished runs in parts" in out
+    assert [p.name for p in archive.parent.iterdir()] == ["study.pack"]
+    packs.unpack(archive, tmp_path / "moved")
+    codesign("study", "resume", str(tmp_path / "moved"), "--workers", "1", "--quiet")
+    out = codesign("study", "pack", str(tmp_path / "moved"), str(archive), "--slim", "--parts",
+                   "--force").stdout  # fmt: skip
+    assert f"{len(TINY_RUNS)} finished runs in parts" in out
+    parts = sorted(p.name for p in archive.parent.iterdir() if p.name != "study.pack")
+    assert parts == sorted(packs.part_name(archive, name).name for name in TINY_RUNS)
+    stamps = {p: (archive.parent / p).stat().st_mtime_ns for p in parts}
+    contents = {p: (archive.parent / p).read_bytes() for p in parts}
+    packs.pack(tmp_path / "moved", archive, slim=True, force=True, parts=True)
+    for name in parts:  # unchanged runs: their parts are not written again
+        assert (archive.parent / name).stat().st_mtime_ns == stamps[name], name
+        assert (archive.parent / name).read_bytes() == contents[name]
+    summary, manifest = packs.unpack(archive, tmp_path / "again")
+    assert summary.parts == len(TINY_RUNS)
+    assert not any(f["path"].startswith("runs/") for f in manifest["files"])
+    assert study_exports(tmp_path / "again") == study_exports(whole)
+    assert "4/4 runs finished" in codesign("study", "show", str(tmp_path / "again")).stdout
+
+
+def test_a_missing_or_foreign_part_is_refused_writing_nothing(whole, tmp_path):
+    archive = tmp_path / "study.pack"
+    packs.pack(whole, archive, slim=True, parts=True)
+    part = packs.part_name(archive, TINY_RUNS[0])
+    data = part.read_bytes()
+    part.unlink()
+    result = run_cli("study", "unpack", str(archive), str(tmp_path / "a"))
+    _one_line_error(result, "needs its part", part.name)
+    assert not (tmp_path / "a").exists()
+    other = packs.part_name(archive, TINY_RUNS[1]).read_bytes()
+    part.write_bytes(other)  # another run's part under this name
+    result = run_cli("study", "unpack", str(archive), str(tmp_path / "a"))
+    _one_line_error(result, "does not match", "different packings")
+    assert not (tmp_path / "a").exists()
+    assert not [p for p in tmp_path.iterdir() if ".unpacking-" in p.name]
+    part.write_bytes(data)
+    assert run_cli("study", "unpack", str(archive), str(tmp_path / "a")).exit_code == 0
+    run_pack = run_cli("study", "pack", str(whole / "runs" / TINY_RUNS[0]),
+                       str(tmp_path / "run.pack"), "--parts")  # fmt: skip
+    _one_line_error(run_pack, "run folder", "parts are for a study")

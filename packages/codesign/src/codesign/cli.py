@@ -534,7 +534,7 @@ def study() -> None:
     codesign study PLAN.toml --out DIR     start (or --plan paper|reduced)
     codesign study resume DIR              continue after a crash or kill -9
     codesign study show DIR                a table of the runs and the study's progress
-    codesign study pack DIR FILE [--slim]  one checked archive, to move or keep
+    codesign study pack DIR FILE [--slim]  one checked archive, to move or keep (--parts)
     codesign study unpack FILE DIR         back into a folder, on any machine
     """
 
@@ -751,17 +751,25 @@ def study_show(folder) -> None:
 @click.argument("file", type=click.Path(dir_okay=False))
 @click.option("--slim", is_flag=True, help="Keep only the controllers that resuming reads.")
 @click.option("--force", is_flag=True, help="Replace FILE if it is an earlier pack.")
-def study_pack(folder, file, slim, force) -> None:
+@click.option(
+    "--parts",
+    is_flag=True,
+    help="Keep each finished run in a pack of its own beside FILE (FILE's stem.RUN."
+    "pack), rewritten only when it changes; unpack reads them from beside FILE.",
+)
+def study_pack(folder, file, slim, force, parts) -> None:
     """Write a study (or a run folder) as one checked archive FILE that `study unpack` turns
     back into a folder on any machine; the same folder gives the same bytes. It can be packed
     while it runs."""
     from codesign import pack as packs
 
     try:
-        summary = packs.pack(folder, file, slim=slim, force=force)
+        summary = packs.pack(folder, file, slim=slim, force=force, parts=parts)
     except (*EXPECTED, OSError) as exc:
         _fail(exc)
     left = f", {summary.controllers_left_out} left out (slim)" if summary.slim else ""
+    if parts:
+        left += f"; {summary.parts} finished runs in parts beside it"
     click.echo(
         f"packed {summary.kind} {folder}: {summary.files} files, "
         f"{summary.size / 1e6:.1f} MB -> {Path(file).stat().st_size / 1e6:.1f} MB; "
@@ -785,8 +793,9 @@ def study_unpack(file, folder) -> None:
     if summary.commit:
         made += f" at {summary.commit}"
     again = "codesign study resume" if summary.kind == "study" else "codesign resume"
+    parts = f" and {summary.parts} parts" if summary.parts else ""
     click.echo(
-        f"unpacked {summary.kind} -> {folder}: {summary.files} files checked "
+        f"unpacked {summary.kind} -> {folder}: {summary.files} files{parts} checked "
         f"({'slim' if summary.slim else 'full'}, {made}); continue with `{again} {folder}`"
     )
 

@@ -9,6 +9,13 @@ so a study can be packed while it runs. A slim pack keeps only the controllers t
 resuming reads (:func:`codesign.store.resume_controllers`). ``unpack`` checks every file
 against the manifest in a scratch folder beside the target and only then moves it into
 place: a damaged, truncated or foreign archive leaves nothing behind.
+
+A study packed ``parts=True`` keeps each finished run (trained and re-evaluated as its plan
+asks: it will not change) in a run pack of its own beside the study's pack, named
+``<stem>.<run>.pack``, whose size and SHA-256 the study's manifest lists. A part that holds
+what it would hold again is left as it is, so packing a study again rewrites only the main
+pack and the parts of runs that finished since: a repository that keeps the packs stores
+each finished run once.
 """
 
 from __future__ import annotations
@@ -51,6 +58,7 @@ class PackSummary:
     controllers_kept: int
     controllers_left_out: int  # committed controllers a slim pack left out
     commit: str | None
+    parts: int = 0  # finished runs kept in packs of their own beside it
 
 
 # ---------------------------------------------------------------------------- pack
@@ -117,8 +125,9 @@ def _run_files(run: Path, prefix: str, slim: bool, scratch: Path):
     raise StoreError(f"{run} kept changing while it was packed; try again")
 
 
-def _members(folder: Path, slim: bool, scratch: Path):
-    """Every file a pack of ``folder`` holds, the folder's kind, and controller counts."""
+def _members(folder: Path, slim: bool, scratch: Path, apart: frozenset[str] = frozenset()):
+    """Every file a pack of ``folder`` holds, the folder's kind, and controller counts; the
+    runs named in ``apart`` are left out (they go in parts)."""
     from codesign import study as studies
 
     if (folder / DB_NAME).is_file():
@@ -132,8 +141,8 @@ def _members(folder: Path, slim: bool, scratch: Path):
         files[ERRORS_LOG] = (folder / ERRORS_LOG).read_bytes()
     kept = left = 0
     for run in sorted((folder / RUNS).iterdir() if (folder / RUNS).is_dir() else []):
-        if not studies._has_committed_config(run):
-            continue  # killed before its first commit: the study starts it afresh
+        if not studies._has_committed_config(run) or run.name in apart:
+            continue  # killed before its first commit (the study starts it afresh), or a part
         run_files, k, lf = _run_files(run, f"{RUNS}/{run.name}/", slim, scratch)
         files.update(run_files)
         kept, left = kept + k, left + lf
@@ -148,42 +157,100 @@ def _tar_info(name: str, size: int) -> tarfile.TarInfo:
     return info
 
 
-def pack(folder: str | Path, out: str | Path, slim: bool = False, force: bool = False):
+def _write(out: Path, kind: str, slim: bool, files: dict, left: int, parts: list) -> None:
+    """An archive of ``files`` with its manifest at ``out``, atomically."""
+    manifest = {
+        "format": FORMAT,
+        "kind": kind,
+        "slim": slim,
+        "packages": _versions(),
+        "commit": _commit(),
+        "files": [
+            {"path": name, "size": len(data), "sha256": hashlib.sha256(data).hexdigest()}
+            for name, data in sorted(files.items())
+        ],
+        "controllers_left_out": left,
+    }
+    if parts:
+        manifest["parts"] = parts
+    text = (json.dumps(manifest, indent=1, sort_keys=True) + "\n").encode()
+    tmp = out.with_name(f".{out.name}.partial")
+    try:
+        with (
+            lzma.open(tmp, "wb", preset=9 | lzma.PRESET_EXTREME) as xz,
+            tarfile.open(fileobj=xz, mode="w", format=tarfile.GNU_FORMAT) as tar,
+        ):
+            for name, data in [(MANIFEST, text), *sorted(files.items())]:
+                tar.addfile(_tar_info(name, len(data)), io.BytesIO(data))
+        os.replace(tmp, out)
+    finally:
+        tmp.unlink(missing_ok=True)
+
+
+def _listing(files: dict) -> list[tuple[str, str]]:
+    return sorted((name, hashlib.sha256(data).hexdigest()) for name, data in files.items())
+
+
+def _manifest_of(archive: Path) -> dict | None:
+    """The manifest of an existing pack, or ``None`` when it is not a readable one."""
+    try:
+        with lzma.open(archive) as xz, tarfile.open(fileobj=xz, mode="r|") as tar:
+            return _read_manifest(tar, archive)
+    except (StoreError, OSError, lzma.LZMAError, tarfile.TarError, EOFError):
+        return None
+
+
+def part_name(out: Path, run: str) -> Path:
+    """Where a study pack ``out`` keeps the part of its run ``run``."""
+    return out.with_name(f"{out.name.removesuffix('.pack')}.{run}.pack")
+
+
+def _parts(folder: Path, out: Path, slim: bool, force: bool, scratch: Path) -> list[dict]:
+    """Write (or keep, when unchanged) the part of every finished run; their entries."""
+    from codesign import study as studies
+
+    entries = []
+    for status in studies.statuses(folder):
+        run = folder / RUNS / status.name
+        if not status.finished or not (run / DB_NAME).is_file():
+            continue
+        files, _kept, left = _run_files(run, "", slim, scratch)
+        target = part_name(out, run.name)
+        known = _manifest_of(target) if target.is_file() else None
+        same = (
+            known is not None
+            and known.get("kind") == "run"
+            and sorted((f["path"], f["sha256"]) for f in known.get("files", [])) == _listing(files)
+        )
+        if not same:
+            check_file(target, force, what="pack part")
+            _write(target, "run", slim, files, left, [])
+        data = target.read_bytes()
+        entries.append({"run": run.name, "file": target.name, "size": len(data),
+                        "sha256": hashlib.sha256(data).hexdigest()})  # fmt: skip
+    return entries
+
+
+def pack(folder: str | Path, out: str | Path, slim: bool = False, force: bool = False,
+         parts: bool = False) -> PackSummary:  # fmt: skip
     """Write a pack of the study or run ``folder`` to ``out`` (atomically) and say what it
-    holds. ``slim`` keeps only the controllers that resuming reads."""
+    holds. ``slim`` keeps only the controllers that resuming reads; ``parts`` (a study)
+    keeps each finished run in a part of its own beside ``out``."""
     folder, out = Path(folder), Path(out)
     if not folder.is_dir():
         raise StoreError(f"{folder} does not exist or is not a folder")
     check_file(out, force, what="pack file")
     with tempfile.TemporaryDirectory(prefix="codesign-pack-") as scratch:
-        kind, files, kept, left = _members(folder, slim, Path(scratch))
-        commit = _commit()
-        manifest = {
-            "format": FORMAT,
-            "kind": kind,
-            "slim": slim,
-            "packages": _versions(),
-            "commit": commit,
-            "files": [
-                {"path": name, "size": len(data), "sha256": hashlib.sha256(data).hexdigest()}
-                for name, data in sorted(files.items())
-            ],
-            "controllers_left_out": left,
-        }
-        text = (json.dumps(manifest, indent=1, sort_keys=True) + "\n").encode()
-        tmp = out.with_name(f".{out.name}.partial")
-        try:
-            with (
-                lzma.open(tmp, "wb", preset=9 | lzma.PRESET_EXTREME) as xz,
-                tarfile.open(fileobj=xz, mode="w", format=tarfile.GNU_FORMAT) as tar,
-            ):
-                for name, data in [(MANIFEST, text), *sorted(files.items())]:
-                    tar.addfile(_tar_info(name, len(data)), io.BytesIO(data))
-            os.replace(tmp, out)
-        finally:
-            tmp.unlink(missing_ok=True)
+        entries = []
+        if parts:
+            if (folder / DB_NAME).is_file():
+                raise StoreError(f"{folder} is a run folder: parts are for a study's runs")
+            entries = _parts(folder, out, slim, force, Path(scratch))
+        apart = frozenset(e["run"] for e in entries)
+        kind, files, kept, left = _members(folder, slim, Path(scratch), apart)
+        _write(out, kind, slim, files, left, entries)
     size = sum(len(d) for d in files.values())
-    return PackSummary(kind, slim, len(files), size, kept, left, commit)
+    return PackSummary(kind, slim, len(files), size, kept, left, _commit(), len(entries))
 
 
 # ---------------------------------------------------------------------------- unpack
@@ -218,6 +285,8 @@ def unpack(archive: str | Path, folder: str | Path) -> tuple[PackSummary, dict]:
     scratch = Path(tempfile.mkdtemp(prefix=f".{folder.name}.unpacking-", dir=folder.parent))
     try:
         manifest = _extract(archive, scratch)
+        for entry in manifest.get("parts", []):
+            _extract_part(archive, entry, scratch)
         if folder.exists():
             folder.rmdir()
         scratch.rename(folder)
@@ -234,8 +303,34 @@ def unpack(archive: str | Path, folder: str | Path) -> tuple[PackSummary, dict]:
         controllers_kept=controllers,
         controllers_left_out=int(manifest.get("controllers_left_out", 0)),
         commit=manifest.get("commit"),
+        parts=len(manifest.get("parts", [])),
     )
     return summary, manifest
+
+
+def _extract_part(archive: Path, entry: dict, scratch: Path) -> None:
+    """A study pack's part (a finished run's pack beside it) into ``scratch/runs/<run>``,
+    checked against the study's manifest and its own."""
+    try:
+        name, run = str(entry["file"]), str(entry["run"])
+        size, digest = int(entry["size"]), str(entry["sha256"])
+    except (KeyError, TypeError, ValueError):
+        raise StoreError(f"{archive} is damaged: a part's entry is malformed") from None
+    part = archive.with_name(name)
+    if "/" in name or not _safe_name(run) or "/" in run:
+        raise StoreError(f"{archive} is damaged: part {name!r} of run {run!r}")
+    if not part.is_file():
+        raise StoreError(f"{archive} needs its part {name} beside it; copy it there too")
+    data = part.read_bytes()
+    if len(data) != size or hashlib.sha256(data).hexdigest() != digest:
+        raise StoreError(f"part {part} does not match {archive}: they are of different packings")
+    target = scratch / RUNS / run
+    if target.exists():
+        raise StoreError(f"{archive} holds run {run} and its part too")
+    target.mkdir(parents=True)
+    manifest = _extract(part, target)
+    if manifest.get("kind") != "run":
+        raise StoreError(f"part {part} is not a run's pack")
 
 
 def _extract(archive: Path, target: Path) -> dict:
@@ -276,4 +371,4 @@ def _extract(archive: Path, target: Path) -> dict:
     return manifest
 
 
-__all__ = ["FORMAT", "PackSummary", "pack", "unpack"]
+__all__ = ["FORMAT", "PackSummary", "pack", "part_name", "unpack"]
