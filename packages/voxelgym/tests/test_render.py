@@ -2,6 +2,7 @@
 
 import gymnasium as gym
 import numpy as np
+import pytest
 from PIL import Image
 
 import voxelgym
@@ -59,3 +60,47 @@ def test_save_gif(tmp_path):
     with Image.open(path) as gif:
         assert gif.n_frames == 6
         assert gif.size == (640, 320)
+
+
+def test_evogym_s_plain_ids_render_evogym_s_1200_by_600_frames_of_the_same_view():
+    import voxelgym.evogym.envs  # noqa: F401  (EvoGym's plain ids)
+
+    body = np.full((5, 5), 3)
+    plain = gym.make("Walker-v0", body=body, render_mode="rgb_array")
+    ours = gym.make("voxelgym/Walker-v0", body=body, render_mode="rgb_array")
+    plain.reset(seed=0)
+    ours.reset(seed=0)
+    big, small = plain.render(), ours.render()
+    assert big.shape == (600, 1200, 3)
+    assert small.shape == (320, 640, 3)
+    # one view at two resolutions: the big frame scaled down is the small one, nearly
+    shrunk = np.asarray(Image.fromarray(big).resize((640, 320), Image.BILINEAR), dtype=float)
+    assert np.mean(np.abs(shrunk - small)) < 12.0
+    sized = gym.make("voxelgym/Walker-v0", body=body, render_mode="rgb_array",
+                     resolution=(300, 300))  # fmt: skip
+    sized.reset(seed=0)
+    assert sized.render().shape == (300, 300, 3)
+
+
+def test_evogym_s_render_options_are_taken_and_unknown_ones_refused():
+    import voxelgym.evogym.envs  # noqa: F401
+
+    body = np.full((5, 5), 3)
+
+    def frame(**options):
+        env = gym.make("Walker-v0", body=body, render_mode="rgb_array", render_options=options)
+        env.reset(seed=0)
+        return env.render()
+
+    plain = frame()
+    assert (frame(hide_voxels=True) == 255).all()  # the white background alone
+    no_edges = frame(hide_edges=True)
+    assert no_edges.shape == plain.shape
+    dark = (plain.sum(axis=2) < 100).sum()  # the cells' outlines are near-black
+    assert (no_edges.sum(axis=2) < 100).sum() < dark / 4
+    for flag in ("verbose", "hide_grid", "hide_background"):  # nothing of theirs is drawn
+        assert np.array_equal(frame(**{flag: True}), plain), flag
+    with pytest.raises(ValueError, match=r"unknown render option\(s\) \['shadows'\]; known: "):
+        gym.make("Walker-v0", body=body, render_options={"shadows": True})
+    with pytest.raises(ValueError, match="resolution must be"):
+        gym.make("voxelgym/Walker-v0", body=body, resolution=(0, 10))

@@ -12,7 +12,7 @@ from numpy.typing import ArrayLike
 import voxelsim as vs
 from voxelgym import _tasks
 from voxelgym import taskspec as ts
-from voxelgym.render import Camera, Window, render_world
+from voxelgym.render import SKY, Window, camera_for, render_world
 
 ACTION_LOW, ACTION_HIGH = vs.constants.ACTION_MIN, vs.constants.ACTION_MAX  # physics §3.1
 OBS_BOUND = _tasks.OBS_BOUND
@@ -39,6 +39,23 @@ def build_task_world(
     return vs.build_world(_tasks.task_world(spec, body, connections, layout))
 
 
+# EvoGym's render options (EvoGymBase.render): voxelgym draws no grid and prints no speed,
+# so hide_grid and verbose change nothing; its background is white, so hide_background too
+RENDER_OPTIONS = ("verbose", "hide_background", "hide_grid", "hide_edges", "hide_voxels")
+
+
+def check_render_options(options: dict | None) -> dict[str, bool]:
+    """EvoGym's ``render_options`` (a dict of the :data:`RENDER_OPTIONS` flags), checked."""
+    if options is None:
+        return {}
+    if not isinstance(options, dict):
+        raise ValueError(f"render_options must be a dict of flags, got {options!r}")
+    unknown = sorted(set(options) - set(RENDER_OPTIONS))
+    if unknown:
+        raise ValueError(f"unknown render option(s) {unknown}; known: {', '.join(RENDER_OPTIONS)}")
+    return {key: bool(value) for key, value in options.items()}
+
+
 class VoxelEnv(gym.Env):
     """Base class of the task envs; see the subclasses for the documentation of each task."""
 
@@ -54,8 +71,11 @@ class VoxelEnv(gym.Env):
         connections: ArrayLike | None = None,
         render_mode: str | None = None,
         action_shift: bool = False,
+        render_options: dict[str, bool] | None = None,
+        resolution: tuple[int, int] = (640, 320),
     ) -> None:
         self.task = ts.task(self.task_name)
+        self.render_options = check_render_options(render_options)
         render_mode = {"img": "rgb_array", "screen": "human"}.get(render_mode, render_mode)
         if render_mode not in (None, "rgb_array", "human"):
             raise ValueError(
@@ -79,7 +99,7 @@ class VoxelEnv(gym.Env):
             -OBS_BOUND, OBS_BOUND, (self.runtime.obs_dim,), np.float32
         )
         self.render_mode = render_mode
-        self.camera = Camera()
+        self.camera = camera_for(resolution)
         self._obs = np.zeros((1, self.runtime.obs_dim))
         self._measures: list[float] = []
 
@@ -130,7 +150,21 @@ class VoxelEnv(gym.Env):
         shown in a window (``human``; one clear error without a display)."""
         if self.render_mode is None:
             return None
-        frame = render_world(self.sim, 0, self.camera, self.task.tracked)
+        options = self.render_options
+        background = SKY
+        if options.get("hide_voxels"):
+            frame = np.full(
+                (
+                    round(self.camera.height * self.camera.ppu),
+                    round(self.camera.width * self.camera.ppu),
+                    3,
+                ),
+                background,
+                np.uint8,
+            )
+        else:
+            frame = render_world(self.sim, 0, self.camera, self.task.tracked, background,
+                                 edges=not options.get("hide_edges"))  # fmt: skip
         if self.render_mode == "human":
             self._window.show(frame)
             return None
@@ -210,10 +244,13 @@ def docstring(task: ts.Task) -> str:
 
     ## Arguments
     ``gymnasium.make("voxelgym/{task.id}", body=grid, connections=None, render_mode=None,
-    action_shift=False)``: ``body`` a 2-D int grid of materials 0 empty, 1 rigid, 2 soft,
-    3 horizontal and 4 vertical actuator (row 0 on top), connected, with an actuator;
-    ``connections`` an optional ``(m, 2)`` list of glued cell index pairs (default: full
-    connectivity); ``render_mode="rgb_array"`` draws frames without a display.
+    action_shift=False, render_options=None, resolution=(640, 320))``: ``body`` a 2-D int
+    grid of materials 0 empty, 1 rigid, 2 soft, 3 horizontal and 4 vertical actuator (row 0
+    on top), connected, with an actuator; ``connections`` an optional ``(m, 2)`` list of
+    glued cell index pairs (default: full connectivity); ``render_mode="rgb_array"`` draws
+    frames of ``resolution`` pixels (a view 40 voxels wide) without a display;
+    ``render_options`` EvoGym's flags (``hide_edges``, ``hide_voxels``, ...). Under EvoGym's
+    plain id (``import voxelgym.evogym.envs``) frames are EvoGym's 1200 x 600.
 
     ## Version History
     - v0/v1/v2 as EvoGym 2.0.0's task of the same id, re-implemented on voxelsim.

@@ -22,6 +22,19 @@ BOX_COLOR = OBJECT_COLORS[0]  # the first such object: Carrier's and Pusher's pa
 SKY = (255, 255, 255)
 
 
+def camera_for(resolution: tuple[int, int]) -> Camera:
+    """The default view (4 sim units = 40 voxels wide, EvoGym's) at ``resolution = (width,
+    height)`` pixels: its height in sim units follows the frame's aspect."""
+    if (
+        not isinstance(resolution, tuple | list) or len(resolution) != 2
+        or not all(isinstance(v, int) and not isinstance(v, bool) and v > 0 for v in resolution)
+    ):  # fmt: skip
+        raise ValueError(f"resolution must be (width, height) in pixels, got {resolution!r}")
+    width_px, height_px = resolution
+    return Camera(width=Camera.width, height=Camera.width * height_px / width_px,
+                  ppu=width_px / Camera.width)  # fmt: skip
+
+
 @dataclass
 class Camera:
     """A view ``width`` x ``height`` sim units at ``ppu`` pixels per unit. It follows the
@@ -39,8 +52,11 @@ def render_world(
     world: int,
     camera: Camera | None = None,
     tracked: Sequence[str] = ("robot",),
+    background: tuple[int, int, int] = SKY,
+    edges: bool = True,
 ) -> np.ndarray:
-    """RGB frame ``(H, W, 3)`` uint8 of ``world``'s current snapshot, centred on ``tracked``."""
+    """RGB frame ``(H, W, 3)`` uint8 of ``world``'s current snapshot, centred on ``tracked``
+    (cells outlined unless ``edges`` is false)."""
     cam = camera or Camera()
     names = sim.models[world].names
     follow = [n for n in tracked if n in names]
@@ -50,7 +66,8 @@ def render_world(
         centre = sim.positions(world).mean(axis=0)
     x0 = float(centre[0]) - cam.width / 2
     y_bottom = max(cam.y0, float(centre[1]) - cam.height / 2)
-    return render_view(sim, world, (x0, y_bottom, cam.width, cam.height), cam.ppu)
+    return render_view(sim, world, (x0, y_bottom, cam.width, cam.height), cam.ppu, background,
+                       edges)  # fmt: skip
 
 
 def render_view(
