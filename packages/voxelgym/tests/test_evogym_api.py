@@ -260,3 +260,25 @@ def test_sample_robot_validates_its_shape_and_distribution():
             sample_robot((5, 5), np.array(pd))
     structure, _connections = sample_robot((3, 4))
     assert structure.shape == (3, 4)
+
+
+def test_plain_ids_have_evogym_s_float64_spaces_and_observations():
+    import gymnasium as gym
+
+    import voxelgym.evogym.envs  # noqa: F401
+
+    body = np.full((5, 5), 3)
+    plain = gym.make("Carrier-v0", body=body)
+    ours = gym.make("voxelgym/Carrier-v0", body=body)
+    assert plain.observation_space.dtype == plain.action_space.dtype == np.float64
+    assert ours.observation_space.dtype == ours.action_space.dtype == np.float32
+    first, _ = plain.reset(seed=0)
+    mine, _ = ours.reset(seed=0)
+    assert first.dtype == np.float64 and mine.dtype == np.float32
+    np.testing.assert_array_equal(first.astype(np.float32), mine)
+    action = np.full(plain.action_space.shape, 1.2)
+    stepped, reward, *_ = plain.step(action)
+    assert plain.observation_space.contains(stepped)
+    np.testing.assert_array_equal(stepped.astype(np.float32), ours.step(action)[0])
+    with pytest.raises(ValueError, match="dtype must be float32 or float64"):
+        gym.make("voxelgym/Carrier-v0", body=body, dtype=np.int32)

@@ -73,8 +73,12 @@ class VoxelEnv(gym.Env):
         action_shift: bool = False,
         render_options: dict[str, bool] | None = None,
         resolution: tuple[int, int] = (640, 320),
+        dtype: type = np.float32,
     ) -> None:
         self.task = ts.task(self.task_name)
+        if np.dtype(dtype) not in (np.float32, np.float64):
+            raise ValueError(f"dtype must be float32 or float64 (EvoGym's), got {dtype!r}")
+        self.dtype = np.dtype(dtype)
         self.render_options = check_render_options(render_options)
         render_mode = {"img": "rgb_array", "screen": "human"}.get(render_mode, render_mode)
         if render_mode not in (None, "rgb_array", "human"):
@@ -93,10 +97,10 @@ class VoxelEnv(gym.Env):
         self.action_shift = bool(action_shift)
         shift = 1.0 if self.action_shift else 0.0
         self.action_space = gym.spaces.Box(
-            ACTION_LOW - shift, ACTION_HIGH - shift, (self.n_actuators,), np.float32
+            ACTION_LOW - shift, ACTION_HIGH - shift, (self.n_actuators,), self.dtype
         )
         self.observation_space = gym.spaces.Box(
-            -OBS_BOUND, OBS_BOUND, (self.runtime.obs_dim,), np.float32
+            -OBS_BOUND, OBS_BOUND, (self.runtime.obs_dim,), self.dtype
         )
         self.render_mode = render_mode
         self.camera = camera_for(resolution)
@@ -105,7 +109,7 @@ class VoxelEnv(gym.Env):
 
     def _observe(self) -> np.ndarray:
         self.programs.run(np.zeros(1, dtype=np.int64), self._obs)
-        return self._obs[0].astype(np.float32)
+        return self._obs[0].astype(self.dtype)  # a copy, in either dtype
 
     def reset(self, *, seed: int | None = None, options: dict | None = None):
         """Back to the initial state. Tasks with a random layout or random goals draw them
@@ -244,13 +248,14 @@ def docstring(task: ts.Task) -> str:
 
     ## Arguments
     ``gymnasium.make("voxelgym/{task.id}", body=grid, connections=None, render_mode=None,
-    action_shift=False, render_options=None, resolution=(640, 320))``: ``body`` a 2-D int
+    action_shift=False, render_options=None, resolution=(640, 320), dtype=np.float32)``: ``body`` a 2-D int
     grid of materials 0 empty, 1 rigid, 2 soft, 3 horizontal and 4 vertical actuator (row 0
     on top), connected, with an actuator; ``connections`` an optional ``(m, 2)`` list of
     glued cell index pairs (default: full connectivity); ``render_mode="rgb_array"`` draws
     frames of ``resolution`` pixels (a view 40 voxels wide) without a display;
     ``render_options`` EvoGym's flags (``hide_edges``, ``hide_voxels``, ...). Under EvoGym's
-    plain id (``import voxelgym.evogym.envs``) frames are EvoGym's 1200 x 600.
+    plain id (``import voxelgym.evogym.envs``) frames are EvoGym's 1200 x 600, and spaces and
+    observations float64 as EvoGym's (``dtype``; float32 otherwise).
 
     ## Version History
     - v0/v1/v2 as EvoGym 2.0.0's task of the same id, re-implemented on voxelsim.

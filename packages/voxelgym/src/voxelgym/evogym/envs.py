@@ -207,10 +207,11 @@ EVOGYM_RESOLUTION = (1200, 600)
 
 def _register_plain(task) -> None:
     if task.id not in gym.registry:
-        # EvoGym's frames: its viewer's 1200 x 600 pixels over the same 40 x 20 voxels
+        # EvoGym's frames (its viewer's 1200 x 600 pixels over the same 40 x 20 voxels) and
+        # its float64 spaces and observations
         gym.register(id=task.id, entry_point=voxelgym.ENV_CLASSES[task.id],
                      max_episode_steps=task.max_episode_steps,
-                     kwargs={"resolution": EVOGYM_RESOLUTION})  # fmt: skip
+                     kwargs={"resolution": EVOGYM_RESOLUTION, "dtype": np.float64})  # fmt: skip
 
 
 def register_envs() -> None:
