@@ -274,10 +274,11 @@ def test_plain_ids_have_evogym_s_float64_spaces_and_observations():
     assert ours.observation_space.dtype == ours.action_space.dtype == np.float32
     first, _ = plain.reset(seed=0)
     mine, _ = ours.reset(seed=0)
-    assert first.dtype == np.float64 and mine.dtype == np.float32
+    assert first.dtype == np.float64
+    assert mine.dtype == np.float32
     np.testing.assert_array_equal(first.astype(np.float32), mine)
     action = np.full(plain.action_space.shape, 1.2)
-    stepped, reward, *_ = plain.step(action)
+    stepped = plain.step(action)[0]
     assert plain.observation_space.contains(stepped)
     np.testing.assert_array_equal(stepped.astype(np.float32), ours.step(action)[0])
     with pytest.raises(ValueError, match="dtype must be float32 or float64"):

@@ -248,8 +248,8 @@ def docstring(task: ts.Task) -> str:
 
     ## Arguments
     ``gymnasium.make("voxelgym/{task.id}", body=grid, connections=None, render_mode=None,
-    action_shift=False, render_options=None, resolution=(640, 320), dtype=np.float32)``: ``body`` a 2-D int
-    grid of materials 0 empty, 1 rigid, 2 soft, 3 horizontal and 4 vertical actuator (row 0
+    action_shift=False, render_options=None, resolution=(640, 320), dtype=np.float32)``:
+    ``body`` a 2-D int grid of materials 0 empty, 1 rigid, 2 soft, 3 horizontal and 4 vertical actuator (row 0
     on top), connected, with an actuator; ``connections`` an optional ``(m, 2)`` list of
     glued cell index pairs (default: full connectivity); ``render_mode="rgb_array"`` draws
     frames of ``resolution`` pixels (a view 40 voxels wide) without a display;
