@@ -249,13 +249,14 @@ def docstring(task: ts.Task) -> str:
     ## Arguments
     ``gymnasium.make("voxelgym/{task.id}", body=grid, connections=None, render_mode=None,
     action_shift=False, render_options=None, resolution=(640, 320), dtype=np.float32)``:
-    ``body`` a 2-D int grid of materials 0 empty, 1 rigid, 2 soft, 3 horizontal and 4 vertical actuator (row 0
-    on top), connected, with an actuator; ``connections`` an optional ``(m, 2)`` list of
-    glued cell index pairs (default: full connectivity); ``render_mode="rgb_array"`` draws
-    frames of ``resolution`` pixels (a view 40 voxels wide) without a display;
-    ``render_options`` EvoGym's flags (``hide_edges``, ``hide_voxels``, ...). Under EvoGym's
-    plain id (``import voxelgym.evogym.envs``) frames are EvoGym's 1200 x 600, and spaces and
-    observations float64 as EvoGym's (``dtype``; float32 otherwise).
+    ``body`` a 2-D int grid of materials 0 empty, 1 rigid, 2 soft, 3 horizontal and 4
+    vertical actuator (row 0 on top), connected, with an actuator; ``connections`` an
+    optional ``(m, 2)`` list of glued cell index pairs (default: full connectivity);
+    ``render_mode="rgb_array"`` draws frames of ``resolution`` pixels (a view 40 voxels
+    wide) without a display; ``render_options`` EvoGym's flags (``hide_edges``,
+    ``hide_voxels``, ...). Under EvoGym's plain id (``import voxelgym.evogym.envs``) frames
+    are EvoGym's 1200 x 600, and spaces and observations float64 as EvoGym's (``dtype``;
+    float32 otherwise).
 
     ## Version History
     - v0/v1/v2 as EvoGym 2.0.0's task of the same id, re-implemented on voxelsim.
