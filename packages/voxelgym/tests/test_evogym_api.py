@@ -13,6 +13,7 @@ import pytest
 from gymnasium.utils.env_checker import check_env
 
 from voxelgym import evogym
+from voxelgym import taskspec as ts
 from voxelgym.evogym import EvoSim, EvoViewer, EvoWorld, WorldObject
 from voxelgym.evogym.envs import BenchmarkBase
 
@@ -283,3 +284,103 @@ def test_plain_ids_have_evogym_s_float64_spaces_and_observations():
     np.testing.assert_array_equal(stepped.astype(np.float32), ours.step(action)[0])
     with pytest.raises(ValueError, match="dtype must be float32 or float64"):
         gym.make("voxelgym/Carrier-v0", body=body, dtype=np.int32)
+
+
+def _sight_slice(task, kind, points: int) -> tuple[int, object]:
+    """Where the task's first ``kind`` sight piece sits in its observation."""
+    offset = 0
+    for piece in task.observation:
+        if isinstance(piece, kind):
+            return offset, piece
+        if isinstance(piece, ts.Relative):
+            offset += 2 * points
+        elif isinstance(piece, ts.Velocity | ts.Position | ts.Offset):
+            offset += 2
+        elif isinstance(piece, ts.FloorSight | ts.CeilingSight):
+            offset += 2 * piece.reach + 1
+        else:
+            offset += 1
+    return -1, None
+
+
+SIGHTED = [t.id for t in ts.TASKS.values() if not t.objects and not t.layout and any(
+    isinstance(p, ts.FloorSight | ts.CeilingSight) for p in t.observation)]  # fmt: skip
+
+
+@pytest.mark.parametrize("task_id", SIGHTED)
+def test_the_numpy_sight_rule_is_the_kernel_s_twin(task_id):
+    """BenchmarkBase.get_floor_obs / get_ceil_obs (EvoGym's numpy rule, restated) against the
+    kernel's FloorSight / CeilingSight on the same world, body and actions, bit for bit in
+    float64: random bodies, every step of a random-action rollout, and at reset, where grid-
+    aligned terrain sits exactly on the column edges (ties)."""
+    from voxelgym._tasks import WORLDS
+    from voxelgym.evogym import sample_robot
+
+    task = ts.task(task_id)
+    rng = np.random.default_rng(7)
+    compared = ties = 0
+    for seed in range(4):
+        np.random.seed(seed)  # noqa: NPY002 (sample_robot draws from numpy's global RNG)
+        body, connections = sample_robot((5, 5))
+        if seed == 0:  # a full block: its COM sits on a column edge at reset
+            body, connections = np.full((5, 5), 3), None
+        try:
+            env = gym.make(f"voxelgym/{task_id}", body=body, connections=connections,
+                           dtype=np.float64).unwrapped  # fmt: skip
+        except ValueError:
+            continue  # a body that does not fit this task's start
+        world = EvoWorld.from_json(str(WORLDS / task.world))
+        world.add_from_array("robot", body, *task.robot_at, connections=connections)
+        twin = BenchmarkBase(world)
+        obs, _ = env.reset(seed=0)
+        twin.reset()
+        points = twin.object_pos_at_time(0, "robot").shape[1]
+        for step in range(30):
+            if step:
+                action = rng.uniform(0.6, 1.6, env.action_space.shape)
+                obs = env.step(action)[0]
+                twin.sim.set_action("robot", action)
+                twin.sim.step()
+            for kind, rule in ((ts.FloorSight, twin.get_floor_obs),
+                               (ts.CeilingSight, twin.get_ceil_obs)):  # fmt: skip
+                offset, piece = _sight_slice(task, kind, points)
+                if piece is None:
+                    continue
+                theirs = rule("robot", list(piece.terrain), piece.reach, piece.sight_range)
+                np.testing.assert_array_equal(obs[offset : offset + 2 * piece.reach + 1], theirs)
+                compared += 1
+                if step == 0:
+                    com_x = twin.sim.object_pos_at_time(0, "robot")[0].mean()  # as the rule
+                    terrain_x = np.concatenate([twin.sim.object_pos_at_time(0, t)[0]
+                                                for t in piece.terrain])  # fmt: skip
+                    edges = com_x + np.arange(-piece.reach, piece.reach + 2) - 0.5
+                    ties += int(np.isin(terrain_x, edges).any())
+    assert compared >= 30
+    assert ties > 0  # the reset put terrain points exactly on a column's edge
+
+
+def test_evogym_s_observation_helpers_give_the_task_s_observation():
+    """BenchmarkBase's get_vel_com_obs and get_relative_pos_obs (EvoGym's tutorial reads its
+    observation from them) equal Walker-v0's observation (to rounding: EvoGym's helpers go
+    through voxel units); they scaled positions twice before (a hundredth of the truth)."""
+    from voxelgym._tasks import WORLDS
+
+    task = ts.task("Walker-v0")
+    body = np.array([[3, 3, 3, 3, 3], [3, 4, 4, 4, 3], [3, 4, 0, 4, 3]])
+    world = EvoWorld.from_json(str(WORLDS / task.world))
+    world.add_from_array("robot", body, *task.robot_at)
+    twin = BenchmarkBase(world)
+    twin.reset()
+    env = gym.make("voxelgym/Walker-v0", body=body, dtype=np.float64).unwrapped
+    obs, _ = env.reset(seed=0)
+    rng = np.random.default_rng(3)
+    for _ in range(40):
+        action = rng.uniform(0.6, 1.6, env.action_space.shape)
+        obs = env.step(action)[0]
+        twin.sim.set_action("robot", action)
+        twin.sim.step()
+        helpers = np.concatenate((twin.get_vel_com_obs("robot"),
+                                  twin.get_relative_pos_obs("robot")))  # fmt: skip
+        np.testing.assert_allclose(helpers, obs, rtol=0, atol=1e-12)
+    com = twin.get_pos_com_obs("robot")
+    np.testing.assert_allclose(com, env.sim.com(0, "robot"), rtol=0, atol=1e-12)

@@ -109,18 +109,19 @@ class EvoGymBase(gym.Env):
 
     # -- observation helpers (EvoGym's, same arithmetic)
     def get_pos_com_obs(self, object_name: str) -> np.ndarray:
-        """The object's centre of mass ``(2,)``."""
-        com = np.mean(self.object_pos_at_time(self.get_time(), object_name), axis=1)
+        """The object's centre of mass ``(2,)`` (read from the simulation in voxels, as EvoGym
+        does: BenchmarkBase scales the result once, not the positions first)."""
+        com = np.mean(self._sim.object_pos_at_time(self.get_time(), object_name), axis=1)
         return np.array([com[0], com[1]])
 
     def get_vel_com_obs(self, object_name: str) -> np.ndarray:
         """The object's centre-of-mass velocity ``(2,)``."""
-        vel = np.mean(self.object_vel_at_time(self.get_time(), object_name), axis=1)
+        vel = np.mean(self._sim.object_vel_at_time(self.get_time(), object_name), axis=1)
         return np.array([vel[0], vel[1]])
 
     def get_relative_pos_obs(self, object_name: str) -> np.ndarray:
         """The object's points minus their COM, all x then all y, ``(2n,)``."""
-        pos = self.object_pos_at_time(self.get_time(), object_name)
+        pos = self._sim.object_pos_at_time(self.get_time(), object_name)
         com = np.mean(pos, axis=1)
         return (pos - np.array([com]).T).flatten()
 
