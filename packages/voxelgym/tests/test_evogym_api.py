@@ -384,3 +384,28 @@ def test_evogym_s_observation_helpers_give_the_task_s_observation():
         np.testing.assert_allclose(helpers, obs, rtol=0, atol=1e-12)
     com = twin.get_pos_com_obs("robot")
     np.testing.assert_allclose(com, env.sim.com(0, "robot"), rtol=0, atol=1e-12)
+
+
+@pytest.mark.parametrize("task_id", sorted(ts.TASKS))
+def test_every_task_is_evogym_s_class_in_evogym_s_module(task_id):
+    import importlib
+
+    import voxelgym
+    import voxelgym.evogym.envs as envs
+
+    task = ts.task(task_id)
+    module, name = task.evogym_class.split(":")
+    cls = getattr(importlib.import_module(module.replace("evogym", "voxelgym.evogym", 1)), name)
+    assert cls.__name__ == name
+    assert getattr(envs, name) is cls  # re-exported by evogym.envs, as EvoGym's are
+    assert issubclass(cls, voxelgym.ENV_CLASSES[task_id])
+    body = np.array([[3, 3, 3], [3, 3, 3], [3, 0, 3]])
+    try:
+        env = cls(body=body, render_mode="rgb_array")
+    except ValueError:
+        pytest.skip(f"{task_id}: this body does not fit its start")
+    assert env.observation_space.dtype == env.action_space.dtype == np.float64
+    env.reset(seed=0)
+    assert env.render().shape == (600, 1200, 3)
+    made = gym.make(task_id, body=body)
+    assert type(made.unwrapped) is cls

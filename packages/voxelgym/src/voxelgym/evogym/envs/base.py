@@ -1,10 +1,5 @@
-"""EvoGym 2.0.0's ``evogym.envs``: ``EvoGymBase`` and ``BenchmarkBase`` for tasks written
-the EvoGym way, and every EvoGym task registered under its plain id.
-
-Importing this module registers ``Walker-v0`` ... (EvoGym's 32 ids) with gymnasium, as
-``import evogym.envs`` does; the registered envs are voxelgym's own (one definition of each
-task, :data:`voxelgym.TASKS`), not subclasses of the classes below. The classes are for your
-own tasks: the helpers compute what EvoGym's compute, in EvoGym's units.
+"""EvoGym 2.0.0's ``evogym.envs.base``: ``EvoGymBase`` and ``BenchmarkBase`` for tasks written
+the EvoGym way; their helpers compute what EvoGym's compute, in EvoGym's units.
 """
 
 from __future__ import annotations
@@ -14,10 +9,8 @@ from typing import Any
 import gymnasium as gym
 import numpy as np
 
-import voxelgym
 from voxelgym._tasks import WORLDS
 from voxelgym.evogym.sim import EvoSim
-from voxelgym.evogym.utils import BASELINE_ENV_NAMES
 from voxelgym.evogym.viewer import EvoViewer
 from voxelgym.evogym.world import EvoWorld
 
@@ -203,24 +196,4 @@ class BenchmarkBase(EvoGymBase):
         )
 
 
-EVOGYM_RESOLUTION = (1200, 600)
-
-
-def _register_plain(task) -> None:
-    if task.id not in gym.registry:
-        # EvoGym's frames (its viewer's 1200 x 600 pixels over the same 40 x 20 voxels) and
-        # its float64 spaces and observations
-        gym.register(id=task.id, entry_point=voxelgym.ENV_CLASSES[task.id],
-                     max_episode_steps=task.max_episode_steps,
-                     kwargs={"resolution": EVOGYM_RESOLUTION, "dtype": np.float64})  # fmt: skip
-
-
-def register_envs() -> None:
-    """Register voxelgym's tasks under EvoGym's plain ids (those not registered yet), and
-    every task registered later as it comes."""
-    voxelgym.taskspec.on_register(_register_plain)
-
-
-register_envs()
-
-__all__ = ["BASELINE_ENV_NAMES", "BenchmarkBase", "EvoGymBase", "register_envs"]
+__all__ = ["BenchmarkBase", "EvoGymBase"]
