@@ -143,3 +143,31 @@ def test_a_shard_on_ray_equals_the_shard_in_this_process(ray_address):
     assert remote[0]["state"] == here[0]["state"]
     assert remote[0]["curve"] == here[0]["curve"]
     assert ray.is_initialized()  # the pool leaves an instance it did not start alone
+
+
+@pytest.mark.parametrize("kind", ["registry task", "EvoGym-style env"])
+def test_a_study_of_a_task_module_on_ray_equals_the_local_backend(ray_address, tmp_path, kind):
+    """A user's task module reaches Ray's workers (they import it from its stored absolute
+    path): a task of the registry, and an EvoGymBase env on the general path."""
+    from test_gym_envs import TUTORIAL
+    from test_task_modules import module_text
+
+    text, task = ((module_text(), "Riser-v0") if kind == "registry task"
+                  else (TUTORIAL, "SimpleWalkingEnv-v0"))  # fmt: skip
+    mods = tmp_path / "mods"
+    mods.mkdir()
+    (mods / "my_tasks.py").write_text(text)
+    plan = mods / "plan.toml"
+    plan.write_text(
+        f'[base]\ntask = "{task}"\ntask_module = "my_tasks.py"\nbudget = 5\npopulation = 3\n'
+        "L = 4\nU = 8\nI = 2\nc_star = 12.0\neval_interval = 2\ncheckpoint_every = 4\n\n"
+        '[[grid]]\nschedule = ["adacontrol", "fixed:4"]\nseed = [0]\n'
+    )
+    codesign("study", str(plan), "--out", str(tmp_path / "local"), "--workers", "2", "--quiet")
+    out = subprocess.run(
+        ray_study(str(plan), "--out", str(tmp_path / "ray"), "--address", ray_address,
+                  "--quiet"),
+        capture_output=True, text=True, timeout=900, check=True,
+    )  # fmt: skip
+    assert "2/2 runs finished" in out.stdout
+    assert study_exports(tmp_path / "ray") == study_exports(tmp_path / "local")
