@@ -56,3 +56,27 @@ def test_the_ga_and_the_engine_agree_on_the_material_codes():
 
     for name in ("EMPTY", "RIGID", "SOFT", "H_ACT", "V_ACT"):
         assert getattr(bodies, name) == getattr(constants, name), name
+
+
+def test_a_speed_ratio_restated_in_a_readme_is_one_of_the_current_figures():
+    """docs/benchmarks.md's Current figures is the one home of every speed figure: a ratio
+    (``33x``, ``12.4x-68.1x``) a README restates must be one that table gives."""
+    import re
+    from pathlib import Path
+
+    root = Path(__file__).resolve().parents[1]
+    text = (root / "docs" / "benchmarks.md").read_text()
+    table = text.split("## Current figures", 1)[1].split("\n## ", 1)[0]
+    ratio = re.compile(r"(?<![\w.])(\d+(?:\.\d+)?)(?:x?-(\d+(?:\.\d+)?))?x\b")
+    known = {n for match in ratio.finditer(table) for n in match.groups() if n}
+    readmes = [root / "README.md", *sorted((root / "packages").glob("*/README.md"))]
+    quoted = 0
+    for readme in readmes:
+        for match in ratio.finditer(readme.read_text()):
+            for number in filter(None, match.groups()):
+                quoted += 1
+                assert number in known, (
+                    f"{readme.relative_to(root)} says {match.group(0)}: {number}x is not in "
+                    "docs/benchmarks.md's Current figures"
+                )
+    assert quoted >= 3  # the root's and voxelgym's headline ratios are checked
