@@ -157,14 +157,15 @@ def _tar_info(name: str, size: int) -> tarfile.TarInfo:
     return info
 
 
-def _write(out: Path, kind: str, slim: bool, files: dict, left: int, parts: list) -> None:
+def _write(out: Path, kind: str, slim: bool, files: dict, left: int, parts: list,
+           commit: str | None) -> None:  # fmt: skip
     """An archive of ``files`` with its manifest at ``out``, atomically."""
     manifest = {
         "format": FORMAT,
         "kind": kind,
         "slim": slim,
         "packages": _versions(),
-        "commit": _commit(),
+        "commit": commit,
         "files": [
             {"path": name, "size": len(data), "sha256": hashlib.sha256(data).hexdigest()}
             for name, data in sorted(files.items())
@@ -205,7 +206,8 @@ def part_name(out: Path, run: str) -> Path:
     return out.with_name(f"{out.name.removesuffix('.pack')}.{run}.pack")
 
 
-def _parts(folder: Path, out: Path, slim: bool, force: bool, scratch: Path) -> list[dict]:
+def _parts(folder: Path, out: Path, slim: bool, force: bool, scratch: Path,
+           commit: str | None) -> list[dict]:  # fmt: skip
     """Write (or keep, when unchanged) the part of every finished run; their entries."""
     from codesign import study as studies
 
@@ -224,7 +226,7 @@ def _parts(folder: Path, out: Path, slim: bool, force: bool, scratch: Path) -> l
         )
         if not same:
             check_file(target, force, what="pack part")
-            _write(target, "run", slim, files, left, [])
+            _write(target, "run", slim, files, left, [], commit)
         data = target.read_bytes()
         entries.append({"run": run.name, "file": target.name, "size": len(data),
                         "sha256": hashlib.sha256(data).hexdigest()})  # fmt: skip
@@ -240,17 +242,16 @@ def pack(folder: str | Path, out: str | Path, slim: bool = False, force: bool = 
     if not folder.is_dir():
         raise StoreError(f"{folder} does not exist or is not a folder")
     check_file(out, force, what="pack file")
+    if parts and (folder / DB_NAME).is_file():
+        raise StoreError(f"{folder} is a run folder: parts are for a study's runs")
+    commit = _commit()
     with tempfile.TemporaryDirectory(prefix="codesign-pack-") as scratch:
-        entries = []
-        if parts:
-            if (folder / DB_NAME).is_file():
-                raise StoreError(f"{folder} is a run folder: parts are for a study's runs")
-            entries = _parts(folder, out, slim, force, Path(scratch))
+        entries = _parts(folder, out, slim, force, Path(scratch), commit) if parts else []
         apart = frozenset(e["run"] for e in entries)
         kind, files, kept, left = _members(folder, slim, Path(scratch), apart)
-        _write(out, kind, slim, files, left, entries)
+        _write(out, kind, slim, files, left, entries, commit)
     size = sum(len(d) for d in files.values())
-    return PackSummary(kind, slim, len(files), size, kept, left, _commit(), len(entries))
+    return PackSummary(kind, slim, len(files), size, kept, left, commit, len(entries))
 
 
 # ---------------------------------------------------------------------------- unpack

@@ -28,8 +28,12 @@ WORLDS = Path(str(resources.files("voxelgym") / "worlds"))
 def world_file(name: str) -> tuple[vs.WorldObject, ...]:
     """The objects of a world file, read once per process: a bare file name is one shipped
     in ``voxelgym/worlds``, anything with a directory part a file of your own."""
+    return tuple(vs.worldfile.read_world(_world_path(name)))
+
+
+def _world_path(name: str) -> Path:
     path = Path(name)
-    return tuple(vs.worldfile.read_world(path if path.parent != Path(".") else WORLDS / name))
+    return path if path.parent != Path(".") else WORLDS / name
 
 
 def task_world(
@@ -74,8 +78,7 @@ def task_world(
 @functools.cache
 def world_width(name: str) -> int:
     """A world file's declared grid width (the cells a robot may start in)."""
-    path = Path(name)
-    return vs.worldfile.grid_size(path if path.parent != Path(".") else WORLDS / name)[0]
+    return vs.worldfile.grid_size(_world_path(name))[0]
 
 
 def check_placement(spec: ts.Task) -> None:

@@ -12,7 +12,7 @@ from numpy.typing import ArrayLike
 import voxelsim as vs
 from voxelgym import _tasks
 from voxelgym import taskspec as ts
-from voxelgym.render import SKY, Window, camera_for, render_world
+from voxelgym.render import Window, camera_for, render_world
 
 ACTION_LOW, ACTION_HIGH = vs.constants.ACTION_MIN, vs.constants.ACTION_MAX  # physics §3.1
 OBS_BOUND = _tasks.OBS_BOUND
@@ -154,21 +154,9 @@ class VoxelEnv(gym.Env):
         shown in a window (``human``; one clear error without a display)."""
         if self.render_mode is None:
             return None
-        options = self.render_options
-        background = SKY
-        if options.get("hide_voxels"):
-            frame = np.full(
-                (
-                    round(self.camera.height * self.camera.ppu),
-                    round(self.camera.width * self.camera.ppu),
-                    3,
-                ),
-                background,
-                np.uint8,
-            )
-        else:
-            frame = render_world(self.sim, 0, self.camera, self.task.tracked, background,
-                                 edges=not options.get("hide_edges"))  # fmt: skip
+        frame = render_world(self.sim, 0, self.camera, self.task.tracked,
+                             edges=not self.render_options.get("hide_edges"),
+                             voxels=not self.render_options.get("hide_voxels"))  # fmt: skip
         if self.render_mode == "human":
             self._window.show(frame)
             return None

@@ -54,9 +54,10 @@ def render_world(
     tracked: Sequence[str] = ("robot",),
     background: tuple[int, int, int] = SKY,
     edges: bool = True,
+    voxels: bool = True,
 ) -> np.ndarray:
     """RGB frame ``(H, W, 3)`` uint8 of ``world``'s current snapshot, centred on ``tracked``
-    (cells outlined unless ``edges`` is false)."""
+    (cells outlined unless ``edges`` is false; the background alone unless ``voxels``)."""
     cam = camera or Camera()
     names = sim.models[world].names
     follow = [n for n in tracked if n in names]
@@ -67,7 +68,7 @@ def render_world(
     x0 = float(centre[0]) - cam.width / 2
     y_bottom = max(cam.y0, float(centre[1]) - cam.height / 2)
     return render_view(sim, world, (x0, y_bottom, cam.width, cam.height), cam.ppu, background,
-                       edges)  # fmt: skip
+                       edges, voxels)  # fmt: skip
 
 
 def render_view(
@@ -77,14 +78,18 @@ def render_view(
     ppu: float,
     background: tuple[int, int, int] = SKY,
     edges: bool = True,
+    voxels: bool = True,
 ) -> np.ndarray:
     """RGB frame of the rectangle ``view = (x_left, y_bottom, width, height)`` (sim units) of
-    ``world``'s current snapshot at ``ppu`` pixels per unit."""
+    ``world``'s current snapshot at ``ppu`` pixels per unit (no cells drawn unless
+    ``voxels``: EvoGym's ``hide_voxels``)."""
     model = sim.models[world]
     pos = sim.positions(world)
     x0, y_bottom, width, height = view
     W, H = round(width * ppu), round(height * ppu)
     img = Image.new("RGB", (W, H), background)
+    if not voxels:
+        return np.asarray(img)
     draw = ImageDraw.Draw(img)
 
     def px(p):

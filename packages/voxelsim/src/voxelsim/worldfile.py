@@ -54,10 +54,7 @@ def place(obj: WorldObject, name: str, x: int, y: int) -> WorldObject:
 
 def parse_world(data: Any, source: str = "world") -> list[WorldObject]:
     """Objects from parsed world-file data (``source`` names it in errors)."""
-    if not isinstance(data, Mapping):
-        raise WorldFileError(f"{source}: expected a JSON object at the top level")
-    width = _positive_int(data, "grid_width", source)
-    height = _positive_int(data, "grid_height", source)
+    width, height = _header(data, source)
     objects = data.get("objects")
     if not isinstance(objects, Mapping):
         raise WorldFileError(f"{source}: field 'objects' must be a mapping of name to object")
@@ -68,11 +65,7 @@ def parse_world(data: Any, source: str = "world") -> list[WorldObject]:
 def grid_size(path: str | Path) -> tuple[int, int]:
     """A world file's declared ``(grid_width, grid_height)``: every object's cells lie in it
     (:func:`read_world` refuses a cell outside)."""
-    data = _load(path)
-    if not isinstance(data, Mapping):
-        raise WorldFileError(f"{path}: expected a JSON object at the top level")
-    return _positive_int(data, "grid_width", str(path)), _positive_int(data, "grid_height",
-                                                                     str(path))  # fmt: skip
+    return _header(_load(path), str(path))
 
 
 def world_to_json(objects: Iterable[WorldObject]) -> dict[str, Any]:
@@ -131,6 +124,13 @@ def _load(path: str | Path) -> Any:
         raise WorldFileError(
             f"world file {path} is not valid JSON (line {exc.lineno}: {exc.msg})"
         ) from None
+
+
+def _header(data: Any, source: str) -> tuple[int, int]:
+    """The declared ``(grid_width, grid_height)`` of parsed world-file data."""
+    if not isinstance(data, Mapping):
+        raise WorldFileError(f"{source}: expected a JSON object at the top level")
+    return _positive_int(data, "grid_width", source), _positive_int(data, "grid_height", source)
 
 
 def _positive_int(data: Mapping, field: str, source: str) -> int:

@@ -141,10 +141,8 @@ class EvoViewer:
         y0 = self.pos[1] * voxel - height / 2
         ppu = self.resolution[0] / width
         background = (255, 255, 255) if hide_background else BACKGROUND
-        if hide_voxels:
-            return np.full((self.resolution[1], self.resolution[0], 3), background, np.uint8)
         frame = render_view(self._sim.simulator, 0, (x0, y0, width, height), ppu, background,
-                            edges=not hide_edges)  # fmt: skip
+                            edges=not hide_edges, voxels=not hide_voxels)  # fmt: skip
         if frame.shape[:2] != (self.resolution[1], self.resolution[0]):
             from PIL import Image
 
