@@ -87,8 +87,10 @@ def _wait_for(proc, needle, lines):
     ("search", "mi_fit"), [("ga", "exact"), ("morphvae", "exact"), ("ga", "gd")]
 )
 def test_kill_9_and_resume_equals_an_uninterrupted_run(tmp_path, search, mi_fit):
-    args = ["--task", "Walker-v0", *TINY, "--seed", "1", "--workers", "1", "--log", "plain",
-            "--search", search, "--mi-fit", mi_fit]  # fmt: skip
+    # 8 bodies make three generations: the kill 1 s after "generation 0:" lands mid-run even
+    # on a fast machine (with 5 bodies, CI once saw the run finish within that second)
+    args = ["--task", "Walker-v0", *TINY, "--budget", "8", "--seed", "1", "--workers", "1",
+            "--log", "plain", "--search", search, "--mi-fit", mi_fit]  # fmt: skip
     whole = tmp_path / "whole"
     codesign("run", *args, "--out", str(whole))
     folder = tmp_path / "killed"
