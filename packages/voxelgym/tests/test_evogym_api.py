@@ -30,6 +30,67 @@ def pairs(conn) -> list:
     return sorted(sorted(int(v) for v in p) for p in np.asarray(conn).T.tolist())
 
 
+SIM = json.loads((Path(__file__).parent / "data" / "evogym_sim.json").read_text())
+
+
+def test_the_reset_orientation_is_evogym_s_to_the_bit():
+    """EvoGym's reset orientation is a sum of dot products that round above 1 and are clamped
+    (physics §6): 60 bodies of six shapes, each EvoGym's value bit for bit."""
+    for case in SIM["reset"]:
+        world = EvoWorld.from_json(str(WORLDS / "Walker-v0.json"))
+        world.add_from_array("robot", np.array(case["body"]), 1, 1,
+                             connections=np.array(case["connections"]))  # fmt: skip
+        ours = EvoSim(world).object_orientation_at_time(0, "robot")
+        assert ours.hex() == case["orientation"], case["body"]
+    assert len({c["orientation"] for c in SIM["reset"]}) > 30  # not one value
+
+
+@pytest.mark.parametrize("case", SIM["revert"], ids=lambda c: f"back_to{c['back_to']}")
+def test_revert_goes_back_to_any_stored_time_as_evogym_s_does(case):
+    """EvoGym's ``revert(t)``: the time is t, later times are gone (read: EvoGym's ValueError),
+    each point's finite-difference velocity restarts at its RK4 velocity, and stepping on
+    gives EvoGym's second pass (which differs from its first where a contact reads that
+    velocity: recorded in one case). A time never stored is refused in one line."""
+    world = EvoWorld.from_json(str(WORLDS / "Walker-v0.json"))
+    world.add_from_array("robot", np.array(case["body"]), 1, 1)
+    sim = EvoSim(world)
+    acts = np.array(case["actions"])
+    for a in acts:
+        sim.set_action("robot", a)
+        sim.step()
+    back_to, kept = case["back_to"], sim.pos_at_time(case["back_to"])
+    with pytest.raises(ValueError, match=r"time 75 is outside valid range \[0, 60\]"):
+        sim.revert(75)
+    assert sim.get_time() == 60
+    sim.revert(back_to)
+    assert sim.get_time() == back_to
+    np.testing.assert_array_equal(sim.pos_at_time(back_to), kept)
+    with pytest.raises(ValueError, match=rf"time {back_to + 1} is outside valid range"):
+        sim.pos_at_time(back_to + 1)
+    for a in acts[back_to:]:
+        sim.set_action("robot", a)
+        sim.step()
+    np.testing.assert_allclose(sim.pos_at_time(60), case["pos"], rtol=0, atol=1e-9)
+    np.testing.assert_allclose(sim.vel_at_time(60), case["vel"], rtol=0, atol=1e-6)
+    sim.revert(0)
+    np.testing.assert_array_equal(sim.pos_at_time(0), EvoSim(world).pos_at_time(0))
+
+
+def test_the_oracle_records_a_revert_whose_second_pass_differs():
+    assert any(c["first_pass_moved"] > 1e-3 for c in SIM["revert"])
+
+
+def test_the_orientation_formula_is_evogym_s_to_the_bit():
+    """voxelsim.orientation on EvoGym's own point positions (its engine's lengths) of turned
+    bodies after 100 steps gives EvoGym's orientation bit for bit."""
+    import voxelsim as vs
+
+    for case in SIM["turned"]:
+        points = np.array([float.fromhex(v) for v in case["points"]]).reshape(-1, 2)
+        initial = np.array([float.fromhex(v) for v in case["initial"]]).reshape(-1, 2)
+        assert vs.orientation(points, initial).hex() == case["orientation"]
+
+
 @pytest.mark.parametrize("case", DATA["utils"]["sample"], ids=lambda c: f"seed{c['seed']}")
 def test_sample_robot_draws_evogym_s_bodies_from_the_same_seed(case):
     random.seed(case["seed"])
@@ -100,9 +161,8 @@ def test_evosim_gives_evogym_s_numbers(case):
                                        rtol=0, atol=1e-6)  # fmt: skip
             for r, theta in want["orientation"].items():
                 ours = sim.object_orientation_at_time(sim.get_time(), r)
-                if t == 0:  # acos of rounding noise near 1 (physics §6): both merely small
-                    assert ours < 2e-3
-                    assert theta < 2e-3
+                if t == 0:  # clamped rounding noise, in EvoGym's order (physics §6)
+                    assert ours == theta
                 else:
                     assert ours == pytest.approx(theta, abs=1e-9)
         if t == steps:

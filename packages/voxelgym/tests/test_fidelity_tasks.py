@@ -5,12 +5,14 @@ perturbation of the actions moves EvoGym itself: the largest deviation of our re
 EvoGym's over the episode is at most 10 times the largest deviation of EvoGym's perturbed
 run from its own (issue 29).
 
-Two things are not compared, by what EvoGym's formulas do with rounding: an orientation of
-an object that has not turned (acos of a dot product at its 0.99999 clamp, physics §6: the
-value is rounding noise within 5e-3 of 0 or of 2 pi, on either side), and a floor or ceiling
-sight column whose edge a terrain point sits on (the robot's COM's last bit decides). Flipper's
-reward is the change of the orientation, so its first reward carries the reset orientation's
-noise (within the same 5e-3); its returns are compared from the second step on."""
+At reset every entry is compared: the positions are exact there, and the orientation and the
+sight's centre of mass are computed in EvoGym's order of operations (physics §6), so the reset
+orientation (acos of dot products at their 0.99999 clamp) and a terrain point on a sight
+column's edge come out as EvoGym's; Flipper's first reward, a difference of orientations,
+agrees to 1e-15. After the first step two things are not compared, by what EvoGym's formulas
+do with rounding of positions that agree to 1e-15 but not to the bit: an orientation of an
+object that has not turned (rounding noise within 5e-3 of 0 or of 2 pi, on either side), and a
+sight column whose edge a terrain point sits on (the robot's COM's last bit decides)."""
 
 from __future__ import annotations
 
@@ -30,7 +32,6 @@ DATA = Path(__file__).parent / "data" / "evogym_tasks.npz"
 EXACT_STEPS = 100  # until here the trajectories agree to rounding
 SAFETY = 10.0  # afterwards: 10 x how far EvoGym moves under the 1e-9 perturbation
 NOISE = 5e-3  # an orientation this close to 0 (mod 2 pi) is rounding noise
-RESET_HEADING_REWARD = {"Flipper-v0"}  # rewards that read the reset orientation
 
 
 @cache
@@ -52,10 +53,10 @@ def _unturned(theta: float) -> bool:
 
 
 def compared(env, step: int) -> np.ndarray:
-    """Which observation entries are compared at ``step``. Left out, with the reason:
-    orientation at reset (acos of rounding noise near 1, physics §6: both merely small) and
-    a sight column whose edge a terrain point sits on within 1e-9 voxels (its inclusion is
-    decided by the last bit of the robot's COM, which differs from EvoGym's by rounding)."""
+    """Which observation entries are compared at ``step``: all at reset; afterwards not an
+    unturned object's orientation (acos of rounding noise near 1, physics §6) nor a sight
+    column whose edge a terrain point sits on within 1e-9 voxels (its inclusion is decided by
+    the last bit of the robot's COM, which then differs from EvoGym's by rounding)."""
     spec, sim = env.task, env.sim
     n = sim.object_slice(0, "robot").stop - sim.object_slice(0, "robot").start
     keep, k = [], 0
@@ -65,7 +66,7 @@ def compared(env, step: int) -> np.ndarray:
         elif isinstance(piece, ts.Velocity | ts.Position | ts.Offset):
             keep += [True, True]
         elif isinstance(piece, ts.Orientation):
-            keep.append(step > 0 and not _unturned(sim.orientation(0, piece.name)))
+            keep.append(step == 0 or not _unturned(sim.orientation(0, piece.name)))
         elif isinstance(piece, ts.FloorSight | ts.CeilingSight):
             c = sim.positions(0, piece.name).mean(axis=0) / 0.1
             terrain = np.concatenate([sim.positions(0, t) for t in piece.terrain]) / 0.1
@@ -73,7 +74,7 @@ def compared(env, step: int) -> np.ndarray:
                 edges = (c[0] + col - 0.5, c[0] + col + 0.5)
                 tie = any(np.isclose(terrain[:, 0], e, rtol=0, atol=1e-9).any() for e in edges)
                 tie |= bool(np.isclose(terrain[:, 1], c[1], rtol=0, atol=1e-9).any())
-                keep.append(not tie)
+                keep.append(step == 0 or not tie)
         else:
             keep.append(True)
         k = len(keep)
@@ -134,9 +135,6 @@ def test_task_agrees_with_evogym(task):
         R = np.cumsum(case["rewards"])
         R_ours = np.cumsum(ours["rewards"])
         R_moved = np.cumsum(case["perturbed_rewards"])
-        if task in RESET_HEADING_REWARD and len(R) and len(R_ours):
-            assert abs(R_ours[0] - R[0]) < NOISE, f"{label}: first reward"
-            R, R_ours, R_moved = R - R[0], R_ours - R_ours[0], R_moved - R_moved[0]
         k = min(len(R), len(R_ours))
         exact = min(k, EXACT_STEPS)
         np.testing.assert_allclose(R_ours[:exact], R[:exact], rtol=0, atol=1e-9,

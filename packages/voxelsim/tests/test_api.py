@@ -50,6 +50,52 @@ def test_snapshots(sim):
         sim.positions(5)
 
 
+def test_restore_is_a_reset_to_a_stored_snapshot_alone_and_in_lanes():
+    """Restoring snapshot 0 steps on exactly as a reset does; restoring a later snapshot
+    (finite-difference velocity restarting at the RK4 velocity, as EvoGym's revert) steps on
+    the same twice, and the same in a lane group of four worlds as alone."""
+    body = np.array([[3, 3, 3], [4, 1, 4], [3, 0, 3]])
+    acts = np.random.default_rng(0).uniform(0.6, 1.6, (40, 1, 7))
+    ends = {}
+    for worlds in (1, 4):
+        sim = vs.Simulator([vs.worlds.walker(body)] * worlds)
+        rows = sim.object_slice(0)
+        start = [arr[rows].copy() for arr in sim.snapshot()]
+        kept = []
+        for t, a in enumerate(acts):
+            if t == 15:
+                kept = [arr[rows].copy() for arr in sim.snapshot()]
+            sim.step(np.repeat(a, worlds, axis=0))
+        first_end = sim.positions(0)
+        alone = np.arange(worlds) == 0
+        runs = []
+        for snapshot, at in ((start, 0), (kept, 15), (kept, 15)):
+            sim.restore(0, *snapshot, at)
+            assert sim.steps[0] == at
+            np.testing.assert_array_equal(sim.positions(0), snapshot[0])
+            for a in acts[at:]:
+                sim.step(np.repeat(a, worlds, axis=0), active=alone)
+            runs.append(sim.positions(0))
+        np.testing.assert_array_equal(runs[0], first_end)  # from step 0: as after a reset
+        np.testing.assert_array_equal(runs[1], runs[2])
+        assert np.isfinite(runs[1]).all()
+        ends[worlds] = runs[1]
+    np.testing.assert_array_equal(ends[1], ends[4])
+
+
+def test_restore_refuses_bad_states_in_one_line():
+    sim = vs.Simulator([vs.worlds.walker(np.array([[3, 3], [4, 4]]))])
+    pos, vel = (arr.copy() for arr in sim.snapshot())
+    with pytest.raises(ValueError, match=r"positions must have shape \(\d+, 2\)"):
+        sim.restore(0, pos[:3], vel, 0)
+    with pytest.raises(ValueError, match="velocities must be finite"):
+        sim.restore(0, pos, np.full_like(vel, np.nan), 0)
+    with pytest.raises(ValueError, match="steps must be a count"):
+        sim.restore(0, pos, vel, -1)
+    with pytest.raises(IndexError):
+        sim.restore(1, pos, vel, 0)
+
+
 def test_orientation_at_reset_is_the_small_evogym_quirk():
     body = np.array(
         [[1, 1, 2, 2, 1], [4, 3, 3, 4, 2], [3, 0, 1, 0, 3], [4, 0, 2, 0, 4], [3, 0, 0, 0, 3]]

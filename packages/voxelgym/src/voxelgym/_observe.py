@@ -13,10 +13,10 @@ are object slots (rows of ``ranges[i]``, the point ranges of the env's named obj
 
 from __future__ import annotations
 
-import math
-
 import numba
 import numpy as np
+
+from voxelsim._orientation import orientation_of
 
 # observation pieces
 VEL, POS, OFFSET, REL, ORIENT, FLOOR, CEIL, VALUE, GOAL_DX = range(9)
@@ -32,40 +32,6 @@ def _mean(a, lo, hi, k):
     for p in range(lo, hi):
         s += a[p, k]
     return s / (hi - lo)
-
-
-@numba.njit(cache=True, nogil=True, error_model="numpy")
-def _orientation(pos, init, lo, hi):
-    """EvoGym's orientation of the points ``lo:hi`` against their initial positions
-    (physics §6)."""
-    cx, cy = _mean(pos, lo, hi, 0), _mean(pos, lo, hi, 1)
-    qx0, qy0 = _mean(init, lo, hi, 0), _mean(init, lo, hi, 1)
-    num = 0.0
-    den = 0.0
-    cross = 0.0
-    for p in range(lo, hi):
-        px, py = pos[p, 0] - cx, pos[p, 1] - cy
-        qx, qy = init[p, 0] - qx0, init[p, 1] - qy0
-        m = math.sqrt(px * px + py * py)
-        q = math.sqrt(qx * qx + qy * qy)
-        if m > 0.0:
-            px, py = px / m, py / m
-        if q > 0.0:
-            qx, qy = qx / q, qy / q
-        dot = px * qx + py * qy
-        if m * q < 1e-7:
-            dot = 0.99999
-        if dot > 1.0:
-            dot = 0.99999
-        elif dot < -1.0:
-            dot = -0.99999
-        num += math.acos(dot) * q
-        den += q
-        cross += px * qy - py * qx
-    theta = num / den
-    if cross > 0.0:
-        theta = 2 * 3.1415926 - theta
-    return theta
 
 
 @numba.njit(cache=True, nogil=True, error_model="numpy")
@@ -116,31 +82,14 @@ def _span(pos, lo, hi, k):
 
 @numba.njit(cache=True, nogil=True, error_model="numpy")
 def _voxel_sum(pos, lo, n, k):
-    """Sum of ``pos[lo:lo + n, k] / VOXEL`` in numpy's pairwise order (``np.sum`` of a
-    contiguous row): EvoGym takes its sight's centre of mass with ``np.mean`` in voxel units,
-    and terrain points on a column's edge fall on either side by that rounding."""
-    if n < 8:
-        s = 0.0
-        for i in range(n):
-            s += pos[lo + i, k] / VOXEL
-        return s
-    if n <= 128:
-        r = np.empty(8)
-        for j in range(8):
-            r[j] = pos[lo + j, k] / VOXEL
-        i = 8
-        while i < n - (n % 8):
-            for j in range(8):
-                r[j] += pos[lo + i + j, k] / VOXEL
-            i += 8
-        s = ((r[0] + r[1]) + (r[2] + r[3])) + ((r[4] + r[5]) + (r[6] + r[7]))
-        while i < n:
-            s += pos[lo + i, k] / VOXEL
-            i += 1
-        return s
-    half = n // 2
-    half -= half % 8
-    return _voxel_sum(pos, lo, half, k) + _voxel_sum(pos, lo + half, n - half, k)
+    """Sum of ``pos[lo:lo + n, k] / VOXEL``, one point after the other: EvoGym takes its
+    sight's centre of mass with ``np.mean`` over its ``(2, n)`` column-major position array in
+    voxel units, which numpy sums in that order, and terrain points on a column's edge fall
+    on either side by its rounding."""
+    s = 0.0
+    for i in range(n):
+        s += pos[lo + i, k] / VOXEL
+    return s
 
 
 @numba.njit(cache=True, nogil=True, error_model="numpy")
@@ -184,6 +133,7 @@ def observe(pos, vel, init, ranges, ops, op_count, op_float, mops, mop_count, va
             obs, meas, bound):  # fmt: skip
     """For each env ``i`` in ``envs``: its observation into ``obs[i]`` (entries clipped to
     +-bound, the rest of the row left as is) and its measurements into ``meas[i]``."""
+    scratch = np.empty(3 * max(1, np.max(ranges[:, :, 1] - ranges[:, :, 0])))  # orientation
     for j in range(envs.shape[0]):
         i = envs[j]
         row = obs[i]
@@ -214,7 +164,7 @@ def observe(pos, vel, init, ranges, ops, op_count, op_float, mops, mop_count, va
                     row[k + n + p] = min(max(pos[lo + p, 1] - ry, -bound), bound)
                 k += 2 * n
             elif code == ORIENT:
-                row[k] = min(max(_orientation(pos, init, lo, hi), -bound), bound)
+                row[k] = min(max(orientation_of(pos, init, lo, hi, scratch), -bound), bound)
                 k += 1
             elif code in (FLOOR, CEIL):
                 k += _sight(pos, lo, hi, ranges[i], b, c, d, op_float[i, o], code == FLOOR,
@@ -234,7 +184,7 @@ def observe(pos, vel, init, ranges, ops, op_count, op_float, mops, mop_count, va
                 meas[i, m + 1] = _mean(pos, lo, hi, 1)
                 m += 2
             elif code == M_ORIENT:
-                meas[i, m] = _orientation(pos, init, lo, hi)
+                meas[i, m] = orientation_of(pos, init, lo, hi, scratch)
                 m += 1
             elif code == M_HULL:
                 meas[i, m] = _hull_area(pos, lo, hi)

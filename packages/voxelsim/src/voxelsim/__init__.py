@@ -7,7 +7,8 @@ worlds at once with :class:`Simulator`.
 
 from voxelsim import worldfile, worlds
 from voxelsim._build import WorldModel, WorldObject, build_world, full_connectivity, is_connected
-from voxelsim._sim import Simulator, orientation
+from voxelsim._orientation import orientation
+from voxelsim._sim import Simulator
 
 __version__ = "0.1.0"
 

@@ -543,6 +543,27 @@ def step_serial(topo, st, actions, active, unstable, lanes_address, world_addres
 
 
 @jit
+def restore_world(topo, st, w, pos, vel, steps):
+    """Put world ``w`` back into a state it had (physics §3.1, as a reset does for snapshot 0):
+    positions ``pos`` and RK4 velocities ``vel`` of its points ``(n, 2)``, last positions and
+    u equal to them, both snapshots equal to them, its step counter ``steps``."""
+    st.steps[w] = steps
+    st.list_ok[w] = False
+    p0 = topo.w_pt[w]
+    for i in range(topo.w_pt[w + 1] - p0):
+        p = p0 + i
+        for k in range(2):
+            st.pos[p, k] = pos[i, k]
+            st.vel[p, k] = vel[i, k]
+            st.pos_last[p, k] = pos[i, k]
+            st.u[p, k] = vel[i, k]
+            st.snap_pos[p, k] = pos[i, k]
+            st.snap_vel[p, k] = vel[i, k]
+            st.prev_pos[p, k] = pos[i, k]
+            st.prev_vel[p, k] = vel[i, k]
+
+
+@jit
 def reset_worlds(topo, st, mask):
     """Reset the worlds in ``mask`` to snapshot 0 (physics §3.1: positions, velocities, u = v)."""
     for w in range(mask.shape[0]):

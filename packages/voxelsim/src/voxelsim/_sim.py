@@ -11,6 +11,7 @@ from numpy.typing import ArrayLike
 from voxelsim import _kernels
 from voxelsim._build import WorldModel, WorldObject, build_world
 from voxelsim._jit import slp
+from voxelsim._orientation import orientation
 from voxelsim._pack import new_state, pack
 
 _WHICH = ("current", "previous", "initial")
@@ -102,6 +103,25 @@ class Simulator:
         """Restore the worlds in ``mask`` (default: all) to their initial state."""
         m = self._all if mask is None else self._mask(mask, "mask")
         _kernels.reset_worlds(self._topo, self._state, m)
+
+    def restore(self, world: int, positions: ArrayLike, velocities: ArrayLike, steps: int) -> None:
+        """Put ``world`` back into a state it had: its points at ``positions`` with RK4
+        velocities ``velocities`` (a :meth:`snapshot` taken earlier, ``(n, 2)`` each), as its
+        current and previous snapshot, and its step counter at ``steps``. Stepping on from
+        there gives the numbers the world gave the first time (EvoGym's ``revert``)."""
+        rows = self._range(world, None)
+        n = rows.stop - rows.start
+        pos = np.ascontiguousarray(positions, dtype=np.float64)
+        vel = np.ascontiguousarray(velocities, dtype=np.float64)
+        for name, arr in (("positions", pos), ("velocities", vel)):
+            if arr.shape != (n, 2):
+                raise ValueError(f"{name} must have shape ({n}, 2), world {world}'s points, "
+                                 f"got {arr.shape}")  # fmt: skip
+            if not np.isfinite(arr).all():
+                raise ValueError(f"{name} must be finite")
+        if isinstance(steps, bool) or not isinstance(steps, int | np.integer) or steps < 0:
+            raise ValueError(f"steps must be a count of steps (an int >= 0), got {steps!r}")
+        _kernels.restore_world(self._topo, self._state, world, pos, vel, int(steps))
 
     def set_layout(self, world: int, model: WorldModel | Sequence[WorldObject]) -> None:
         """Move ``world``'s objects to where ``model`` has them, for its next :meth:`reset`.
@@ -217,23 +237,6 @@ class Simulator:
     def orientation(self, world: int, name: str) -> float:
         """Rotation of an object since step 0 in [0, 2 pi], counter-clockwise (physics §6)."""
         return orientation(self.positions(world, name), self.positions(world, name, "initial"))
-
-
-def orientation(points: np.ndarray, initial: np.ndarray) -> float:
-    """EvoGym's orientation of ``points`` relative to ``initial`` (physics §6, quirks included)."""
-    P = points - points.mean(axis=0)
-    Q = initial - initial.mean(axis=0)
-    m = np.sqrt((P * P).sum(axis=1))
-    q = np.sqrt((Q * Q).sum(axis=1))
-    ph = np.divide(P, m[:, None], out=P.copy(), where=m[:, None] > 0)
-    qh = np.divide(Q, q[:, None], out=Q.copy(), where=q[:, None] > 0)
-    dot = (ph * qh).sum(axis=1)
-    dot = np.where(m * q < 1e-7, 0.99999, dot)
-    dot = np.where(dot > 1, 0.99999, np.where(dot < -1, -0.99999, dot))
-    theta = float((np.arccos(dot) * q).sum() / q.sum())
-    if (ph[:, 0] * qh[:, 1] - ph[:, 1] * qh[:, 0]).sum() > 0:
-        theta = 2 * 3.1415926 - theta
-    return theta
 
 
 def _step_entry(args: tuple) -> Callable:

@@ -80,10 +80,11 @@ class EvoSim:
         self._record()
 
     def revert(self, time: int) -> None:
-        """Back to ``time``: only 0 (``reset``) is supported."""
-        if time != 0:
-            raise NotImplementedError("voxelgym.evogym.EvoSim.revert supports time 0 only")
-        self.reset()
+        """Back to the stored step ``time`` (0 .. ``get_time()``), forgetting the later ones:
+        stepping on gives the numbers the simulation gave the first time."""
+        pos, vel = self._at(time)
+        self._sim.restore(0, pos, vel, int(time))
+        del self._history[int(time) + 1 :]
 
     def get_time(self) -> int:
         """Steps since the last reset."""
@@ -91,29 +92,28 @@ class EvoSim:
 
     def _record(self) -> None:
         pos, vel = self._sim.snapshot("current")
-        self._history.append((pos.T / self.VOXEL_SIZE, vel.T / self.VOXEL_SIZE))
+        self._history.append((pos.copy(), vel.copy()))  # the engine's lengths, (n, 2)
 
     # -- state
     def pos_at_time(self, time: int) -> np.ndarray:
         """All points' positions at ``time``, ``(2, n)``, in voxels."""
-        return self._at(time)[0].copy()
+        return self._at(time)[0].T / self.VOXEL_SIZE
 
     def vel_at_time(self, time: int) -> np.ndarray:
-        return self._at(time)[1].copy()
+        return self._at(time)[1].T / self.VOXEL_SIZE
 
     def object_pos_at_time(self, time: int, object_name: str) -> np.ndarray:
         """One object's point positions at ``time``, ``(2, n)``, in voxels."""
-        return self._at(time)[0][:, self._points(object_name)].copy()
+        return self._at(time)[0][self._points(object_name)].T / self.VOXEL_SIZE
 
     def object_vel_at_time(self, time: int, object_name: str) -> np.ndarray:
-        return self._at(time)[1][:, self._points(object_name)].copy()
+        return self._at(time)[1][self._points(object_name)].T / self.VOXEL_SIZE
 
     def object_orientation_at_time(self, time: int, object_name: str) -> float:
-        """The object's rotation since time 0 in [0, 2 pi], counter-clockwise (radians)."""
+        """The object's rotation since time 0 in [0, 2 pi], counter-clockwise (radians),
+        computed from the engine's lengths as EvoGym's C++ does (equal to its bits)."""
         rows = self._points(object_name)
-        now = self._at(time)[0][:, rows].T * self.VOXEL_SIZE
-        start = self._history[0][0][:, rows].T * self.VOXEL_SIZE
-        return float(vs.orientation(now, start))
+        return vs.orientation(self._at(time)[0][rows], self._history[0][0][rows])
 
     # -- checks
     def _at(self, time: int) -> tuple[np.ndarray, np.ndarray]:
