@@ -58,7 +58,7 @@ acts = np.random.default_rng(12345).uniform(0.6, 1.6, (steps + 20, env.action_sp
 for a in acts[:20]:
     env.step(a)
 best_env = best_sim = float("inf")
-sim, cap = env.unwrapped.sim, env.spec.max_episode_steps
+sim, cap = env.unwrapped.simulator, env.spec.max_episode_steps
 for _ in range(repeats):
     env.reset()
     t0 = time.perf_counter()

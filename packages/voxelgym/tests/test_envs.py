@@ -80,7 +80,7 @@ def test_float64_actions_reach_the_engine_unrounded():
     for _ in range(20):
         env.step(a)
         sim.step(a[None])
-    np.testing.assert_array_equal(env.sim.positions(0), sim.positions(0))
+    np.testing.assert_array_equal(env.simulator.positions(0), sim.positions(0))
 
 
 def test_unstable_step_gives_minus_three_and_terminates():

@@ -443,7 +443,53 @@ def test_evogym_s_observation_helpers_give_the_task_s_observation():
                                   twin.get_relative_pos_obs("robot")))  # fmt: skip
         np.testing.assert_allclose(helpers, obs, rtol=0, atol=1e-12)
     com = twin.get_pos_com_obs("robot")
-    np.testing.assert_allclose(com, env.sim.com(0, "robot"), rtol=0, atol=1e-12)
+    np.testing.assert_allclose(com, env.simulator.com(0, "robot"), rtol=0, atol=1e-12)
+
+
+def test_a_plain_id_env_offers_evogym_base_s_methods_in_its_units():
+    """``gym.make("Walker-v0").unwrapped`` has EvoGymBase's methods in BenchmarkBase's units
+    and ``.sim`` is an EvoSim of the env's own simulation: equal to a BenchmarkBase twin of
+    the same world stepped with the same actions, and to the env's own observation."""
+    import voxelgym.evogym.envs  # noqa: F401  (registers the plain ids)
+    from voxelgym._tasks import WORLDS as TASK_WORLDS
+
+    body = np.array([[3, 3, 3, 3, 3], [3, 4, 4, 4, 3], [3, 4, 0, 4, 3]])
+    env = gym.make("BridgeWalker-v0", body=body).unwrapped
+    assert isinstance(env.sim, EvoSim)
+    assert isinstance(env.default_viewer, EvoViewer)
+    task = ts.task("BridgeWalker-v0")
+    world = EvoWorld.from_json(str(TASK_WORLDS / task.world))
+    world.add_from_array("robot", body, *task.robot_at)
+    twin = BenchmarkBase(world)
+    obs, _ = env.reset(seed=0)
+    twin.reset()
+    assert env.get_time() == twin.get_time() == 0
+    np.testing.assert_array_equal(env.get_actuator_indices("robot"),
+                                  twin.get_actuator_indices("robot"))  # fmt: skip
+    assert env.get_dim_action_space("robot") == env.action_space.shape[0]
+    rng = np.random.default_rng(5)
+    for t in range(1, 31):
+        action = rng.uniform(0.6, 1.6, env.action_space.shape)
+        obs = env.step(action)[0]
+        twin.step({"robot": action})
+        assert env.get_time() == twin.get_time() == t
+        for name in sorted(env.sim._object_names & twin.sim._object_names):
+            np.testing.assert_array_equal(env.object_pos_at_time(t, name),
+                                          twin.object_pos_at_time(t, name))  # fmt: skip
+            np.testing.assert_array_equal(env.object_vel_at_time(t, name),
+                                          twin.object_vel_at_time(t, name))  # fmt: skip
+        assert env.object_orientation_at_time(t, "robot") == obs[2]  # the observed heading
+        helpers = np.concatenate((env.get_vel_com_obs("robot"), env.get_ort_obs("robot"),
+                                  env.get_relative_pos_obs("robot")))  # fmt: skip
+        np.testing.assert_allclose(helpers, obs, rtol=0, atol=1e-12)
+    np.testing.assert_array_equal(env.pos_at_time(10), twin.pos_at_time(10))  # history kept
+    assert env.render() is None
+    assert len(env.sim._object_names & twin.sim._object_names) >= 2  # terrain compared too
+    env.reset(seed=1)
+    assert env.get_time() == 0
+    frame = gym.make("Walker-v0", body=body, render_mode="rgb_array").unwrapped
+    frame.reset(seed=0)
+    assert frame.default_viewer.render("img").shape == (600, 1200, 3)
 
 
 @pytest.mark.parametrize("task_id", sorted(ts.TASKS))

@@ -57,7 +57,7 @@ def compared(env, step: int) -> np.ndarray:
     unturned object's orientation (acos of rounding noise near 1, physics §6) nor a sight
     column whose edge a terrain point sits on within 1e-9 voxels (its inclusion is decided by
     the last bit of the robot's COM, which then differs from EvoGym's by rounding)."""
-    spec, sim = env.task, env.sim
+    spec, sim = env.task, env.simulator
     n = sim.object_slice(0, "robot").stop - sim.object_slice(0, "robot").start
     keep, k = [], 0
     for piece in spec.observation:

@@ -41,11 +41,11 @@ def robot_column(frame):
 def test_camera_follows_the_robot():
     env = gym.make("voxelgym/Walker-v0", body=BODY, render_mode="rgb_array").unwrapped
     env.reset()
-    start_x = env.sim.com(0, "robot")[0]
+    start_x = env.simulator.com(0, "robot")[0]
     assert abs(robot_column(env.render()) - 320) < 40
     for t in range(200):
         env.step(1 + 0.5 * np.sin(0.2 * t + np.arange(env.n_actuators)))
-    assert abs(env.sim.com(0, "robot")[0] - start_x) > 0.05  # it moved in the world...
+    assert abs(env.simulator.com(0, "robot")[0] - start_x) > 0.05  # it moved in the world...
     assert abs(robot_column(env.render()) - 320) < 40  # ...and stays in the middle of the view
 
 

@@ -90,10 +90,11 @@ class VoxelEnv(gym.Env):
         self.body = np.array(body)
         self.connections = connections
         self._layout = self.task.layout(np.random.default_rng(0)) if self.task.layout else None
-        self.sim = vs.Simulator([build_task_world(self.task, body, connections, self._layout)])
-        self.programs = _tasks.Programs(self.sim, [self.task])
+        world = build_task_world(self.task, body, connections, self._layout)
+        self.simulator = vs.Simulator([world])
+        self.programs = _tasks.Programs(self.simulator, [self.task])
         self.runtime = _tasks.EnvTask(self.task, self.programs, 0)
-        self.n_actuators = int(self.sim.n_actuators[0])
+        self.n_actuators = int(self.simulator.n_actuators[0])
         self.action_shift = bool(action_shift)
         shift = 1.0 if self.action_shift else 0.0
         self.action_space = gym.spaces.Box(
@@ -125,11 +126,11 @@ class VoxelEnv(gym.Env):
             layout = options.get("layout") or self.task.layout(self.np_random)
             if layout != self._layout:
                 model = build_task_world(self.task, self.body, self.connections, layout)
-                self.sim.set_layout(0, model)
+                self.simulator.set_layout(0, model)
                 self._layout = layout
         elif "layout" in options:
             raise ValueError(f"{self.task.id} has no random layout to set")
-        self.sim.reset()
+        self.simulator.reset()
         self.runtime.new_episode(self.np_random, options.get("episode"))
         obs = self._observe()
         self._measures = self.runtime.measures()
@@ -141,7 +142,7 @@ class VoxelEnv(gym.Env):
         if self.action_shift:
             a = a + 1.0
         before = self._measures
-        unstable = bool(self.sim.step(a[None])[0])
+        unstable = bool(self.simulator.step(a[None])[0])
         obs = self._observe()
         self._measures = after = self.runtime.measures()
         reward, terminated = self.runtime.outcome(before, after, unstable)
@@ -154,7 +155,7 @@ class VoxelEnv(gym.Env):
         shown in a window (``human``; one clear error without a display)."""
         if self.render_mode is None:
             return None
-        frame = render_world(self.sim, 0, self.camera, self.task.tracked,
+        frame = render_world(self.simulator, 0, self.camera, self.task.tracked,
                              edges=not self.render_options.get("hide_edges"),
                              voxels=not self.render_options.get("hide_voxels"))  # fmt: skip
         if self.render_mode == "human":

@@ -84,14 +84,14 @@ class VoxelVectorEnv(VectorEnv):
             build_task_world(s, b, c, lay)
             for s, b, c, lay in zip(self.specs, bodies, conns, self._layouts, strict=True)
         ]
-        self.sim = vs.Simulator(worlds)
-        self.programs = _tasks.Programs(self.sim, self.specs)
+        self.simulator = vs.Simulator(worlds)
+        self.programs = _tasks.Programs(self.simulator, self.specs)
         self.runtimes = [_tasks.EnvTask(s, self.programs, i) for i, s in enumerate(self.specs)]
         self.num_envs = n
         self.action_shift = bool(action_shift)
         self.render_mode = render_mode
         self.obs_dims = self.programs.obs_dims.copy()
-        self.action_dims = self.sim.n_actuators.copy()
+        self.action_dims = self.simulator.n_actuators.copy()
         d, m = int(self.obs_dims.max()), int(self.action_dims.max())
         if pad_to is not None:
             if pad_to[0] < d or pad_to[1] < m:
@@ -140,8 +140,8 @@ class VoxelVectorEnv(VectorEnv):
                 if layout != self._layouts[i]:
                     self._layouts[i] = layout
                     model = build_task_world(spec, self.bodies[i], self.connections[i], layout)
-                    self.sim.set_layout(int(i), model)
-        self.sim.reset(mask)
+                    self.simulator.set_layout(int(i), model)
+        self.simulator.reset(mask)
         for i in envs:
             self.runtimes[i].new_episode(self._rngs[i])
         self._elapsed[mask] = 0
@@ -207,7 +207,7 @@ class VoxelVectorEnv(VectorEnv):
         if resetting.any():
             self._begin_episodes(np.flatnonzero(resetting))
         idx = np.flatnonzero(stepping)
-        unstable = self.sim.step(acts[:, : self.sim.max_actuators], active=stepping)
+        unstable = self.simulator.step(acts[:, : self.simulator.max_actuators], active=stepping)
         self.programs.run(idx, self._obs)
         for i in idx:
             rt = self.runtimes[i]
@@ -225,6 +225,6 @@ class VoxelVectorEnv(VectorEnv):
         if self.render_mode != "rgb_array":
             return None
         return tuple(
-            render_world(self.sim, i, self.camera, self.specs[i].tracked)
+            render_world(self.simulator, i, self.camera, self.specs[i].tracked)
             for i in range(self.num_envs)
         )

@@ -26,7 +26,20 @@ class EvoSim:
         objects = world.to_voxelsim()
         if not objects:
             raise ValueError("the world has no objects to simulate")
-        self._sim = vs.Simulator([objects])
+        self._attach(vs.Simulator([objects]))
+
+    @classmethod
+    def of(cls, simulator: vs.Simulator) -> EvoSim:
+        """The EvoSim of world 0 of an existing one-world ``simulator`` (a task env's, for
+        ``env.sim``): it reads and steps that simulator, and keeps the history from now."""
+        if simulator.n_worlds != 1:
+            raise ValueError(f"EvoSim.of needs a one-world simulator, got {simulator.n_worlds}")
+        sim = cls.__new__(cls)
+        sim._attach(simulator)
+        return sim
+
+    def _attach(self, simulator: vs.Simulator) -> None:
+        self._sim = simulator
         model = self._sim.models[0]
         self._object_names = set(model.names)
         self._actuators: dict[str, np.ndarray] = {}
@@ -41,7 +54,8 @@ class EvoSim:
                 start += local.size
         self._action = np.ones((1, self._sim.max_actuators))
         self._history: list[tuple[np.ndarray, np.ndarray]] = []
-        self.reset()
+        self._sim.reset()
+        self._record()
 
     # -- actions and stepping
     def get_actuator_indices(self, robot_name: str) -> np.ndarray:
@@ -89,6 +103,16 @@ class EvoSim:
     def get_time(self) -> int:
         """Steps since the last reset."""
         return len(self._history) - 1
+
+    def follow(self) -> None:
+        """Catch up with steps and resets made on the simulator by its owner (a task env):
+        a step that advanced its counter is recorded, a reset restarts the history."""
+        steps = int(self._sim.steps[0])
+        if steps == 0:
+            self._history = []
+            self._record()
+        elif steps == self.get_time() + 1:
+            self._record()
 
     def _record(self) -> None:
         pos, vel = self._sim.snapshot("current")
