@@ -446,6 +446,36 @@ def test_evogym_s_observation_helpers_give_the_task_s_observation():
     np.testing.assert_allclose(com, env.simulator.com(0, "robot"), rtol=0, atol=1e-12)
 
 
+@pytest.mark.parametrize("case", SIM["env_methods"], ids=lambda c: c["task"])
+def test_a_plain_id_env_s_evogym_methods_give_evogym_s_numbers(case):
+    """EvoGymBase's methods on ``gym.make(task).unwrapped``, against EvoGym 2.0.0's own env at
+    reset (the orientation to the bit) and after 20 steps."""
+    import voxelgym.evogym.envs  # noqa: F401  (registers the plain ids)
+
+    env = gym.make(case["task"], body=np.array(case["body"])).unwrapped
+    env.reset(seed=0)
+    np.testing.assert_array_equal(env.get_actuator_indices("robot"), case["indices"])
+    assert env.get_dim_action_space("robot") == case["dims"]
+    n = env.action_space.shape[0]
+    for t in range(21):
+        want = case["at"].get(str(t))
+        if want is not None:
+            assert env.get_time() == env.sim.get_time() == want["time"] == want["sim_time"]
+            for name, ours in (
+                ("robot_pos", env.object_pos_at_time(env.get_time(), "robot")),
+                ("vel_com", env.get_vel_com_obs("robot")),
+                ("pos_com", env.get_pos_com_obs("robot")),
+                ("relative", env.get_relative_pos_obs("robot")),
+            ):
+                np.testing.assert_allclose(ours, want[name], rtol=0, atol=1e-9, err_msg=name)
+            if t == 0:
+                assert env.get_ort_obs("robot").tolist() == want["ort"]  # to the bit
+            else:
+                np.testing.assert_allclose(env.get_ort_obs("robot"), want["ort"], atol=1e-9)
+        if t < 20:
+            env.step(actions(t, n))
+
+
 def test_a_plain_id_env_offers_evogym_base_s_methods_in_its_units():
     """``gym.make("Walker-v0").unwrapped`` has EvoGymBase's methods in BenchmarkBase's units
     and ``.sim`` is an EvoSim of the env's own simulation: equal to a BenchmarkBase twin of

@@ -103,7 +103,52 @@ def main(out_path: str) -> None:
                 }
             )
     with open(out_path, "w") as f:
-        json.dump({"evogym": "2.0.0", "reset": resets, "turned": turned, "revert": reverts}, f)
+        json.dump(
+            {
+                "evogym": "2.0.0",
+                "reset": resets,
+                "turned": turned,
+                "revert": reverts,
+                "env_methods": env_methods(),
+            },
+            f,
+        )
+
+
+def env_methods() -> list:
+    """EvoGymBase's methods on a registered env's ``unwrapped``, at reset and after 20 steps
+    of triangle-wave actions (BenchmarkBase's units)."""
+    import evogym.envs  # noqa: F401  (registers the tasks)
+    import gymnasium as gym
+
+    out = []
+    body = np.array([[3, 3, 3, 3, 3], [3, 4, 4, 4, 3], [3, 4, 0, 4, 3]])
+    for task in ("BridgeWalker-v0", "Carrier-v0"):
+        env = gym.make(task, body=body).unwrapped
+        env.reset(seed=0)
+        record = {
+            "task": task,
+            "body": body.tolist(),
+            "indices": env.get_actuator_indices("robot").tolist(),
+            "dims": int(env.get_dim_action_space("robot")),
+            "at": {},
+        }
+        n = env.action_space.shape[0]
+        for t in range(21):
+            if t in (0, 20):
+                record["at"][str(t)] = {
+                    "time": int(env.get_time()),
+                    "sim_time": int(env.sim.get_time()),
+                    "robot_pos": env.object_pos_at_time(env.get_time(), "robot").tolist(),
+                    "vel_com": env.get_vel_com_obs("robot").tolist(),
+                    "pos_com": env.get_pos_com_obs("robot").tolist(),
+                    "ort": env.get_ort_obs("robot").tolist(),
+                    "relative": env.get_relative_pos_obs("robot").tolist(),
+                }
+            if t < 20:
+                env.step(actions(t, n))
+        out.append(record)
+    return out
 
 
 if __name__ == "__main__":
