@@ -46,7 +46,7 @@ SHORT = {
     "sim_breakdown.py": ["--tasks", "Walker-v0", "--steps", "20", "--repeats", "1"],
     "sim_throughput.py": ["--steps", "20", "--tasks", "Walker-v0", "--repeats", "1"],
     "spring_lanes.py": ["--task", "Walker-v0"],
-    "study_throughput.py": ["--rounds", "1", "--no-ray"],
+    "study_throughput.py": ["--rounds", "1", "--no-ray", "--budget", "6"],
 }
 nox.options.error_on_missing_interpreters = True
 

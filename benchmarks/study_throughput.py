@@ -6,7 +6,7 @@ workers)). The issue's goals: Ray within 10 % of local on one machine; workers b
 of the study's wall time while work remains. Every round is a fresh study folder with the
 same plan, so every round computes the same results (checked: equal exports).
 
-    python benchmarks/study_throughput.py [--rounds 2] [--workers 2] [--no-ray]
+    python benchmarks/study_throughput.py [--rounds 2] [--workers 2] [--no-ray] [--budget 10]
 """
 
 from __future__ import annotations
@@ -34,13 +34,15 @@ top = 0.2
 """
 
 
-def one_study(backend: str, workers: int, folder: Path) -> dict:
+def one_study(backend: str, workers: int, folder: Path, budget: int = 10) -> dict:
     from codesign import plan as plans
     from codesign import study
     from codesign.pool import make_pool
     from codesign.study_progress import QuietStudyReporter
 
-    plan = plans.from_mapping(__import__("tomllib").loads(PLAN))
+    mapping = __import__("tomllib").loads(PLAN)
+    mapping["base"]["budget"] = budget
+    plan = plans.from_mapping(mapping)
     study.create(folder, plan)
     t_pool = time.perf_counter()
     with make_pool(backend, workers) as pool:
@@ -78,6 +80,7 @@ def main() -> None:
     parser.add_argument("--rounds", type=int, default=2)
     parser.add_argument("--workers", type=int, default=os.cpu_count() or 1)
     parser.add_argument("--no-ray", action="store_true", help="local backend only")
+    parser.add_argument("--budget", type=int, default=10, help="bodies per run of the plan")
     args = parser.parse_args()
     backends = ["local"] if args.no_ray else ["local", "ray"]
     if "ray" in backends:
@@ -85,10 +88,11 @@ def main() -> None:
         os.environ.setdefault("RAY_ENABLE_WINDOWS_OR_OSX_CLUSTER", "0")
     results: dict[str, list[dict]] = {b: [] for b in backends}
     with tempfile.TemporaryDirectory() as tmp:
-        one_study("local", args.workers, Path(tmp) / "warm")  # numba cache, throughput cache
+        # the numba cache and the throughput cache warmed first
+        one_study("local", args.workers, Path(tmp) / "warm", args.budget)
         for r in range(args.rounds):
             for backend in backends if r % 2 == 0 else backends[::-1]:
-                res = one_study(backend, args.workers, Path(tmp) / f"{backend}-{r}")
+                res = one_study(backend, args.workers, Path(tmp) / f"{backend}-{r}", args.budget)
                 results[backend].append(res)
                 print(
                     f"round {r} {backend:>5}: {res['wall']:6.1f} s wall (pool start "
