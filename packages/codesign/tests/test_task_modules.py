@@ -16,9 +16,9 @@ import voxelgym
 from voxelgym import taskspec as ts
 
 
-def rise(before, after, unstable, episode):
-    """The rise of the robot's centre of mass; -3 and the end when the step is unstable."""
-    return after[1] - before[1] - (3.0 if unstable else 0.0), bool(unstable)
+def rise(before, after, episode):
+    """The rise of the robot's centre of mass (an unstable step: the registry's -3 and end)."""
+    return after[1] - before[1], False
 
 
 RISER = ts.Task(

@@ -8,6 +8,7 @@ import subprocess
 import sys
 import textwrap
 
+import gymnasium as gym
 import numpy as np
 import pytest
 
@@ -23,7 +24,7 @@ import voxelgym
 from voxelgym import taskspec as ts
 
 
-def rise(before, after, unstable, episode):
+def rise(before, after, episode):
     return after[1] - before[1], False
 
 
@@ -104,7 +105,7 @@ def test_the_fingerprint_follows_the_definition_not_the_function_object():
     same = ts.fingerprint(walker)
     assert ts.fingerprint(walker) == same
     exec_ns: dict = {}
-    source = "def outcome(before, after, unstable, episode):\n    return {}, False\n"
+    source = "def outcome(before, after, episode):\n    return {}, False\n"
     exec(source.format("after[0] - before[0]"), exec_ns)
     first = exec_ns["outcome"]
     exec(source.format("after[0] - before[0]"), exec_ns)
@@ -153,3 +154,34 @@ def test_a_task_whose_world_file_does_not_load_is_refused_when_added(tmp_path):
     with pytest.raises(ValueError, match="above the declared grid_height 1"):
         voxelgym.add_task(spec)
     assert "Bad-v0" not in ts.TASKS
+
+
+@pytest.mark.parametrize("task_id", sorted(ts.TASKS))
+def test_the_registry_applies_the_unstable_cost_and_end_once(task_id):
+    """Every task's unstable step: its own reward (the measurements unchanged, as the engine
+    keeps its snapshot) minus 3, and the end; a stable step is the task's own outcome."""
+    env = gym.make(voxelgym.env_id(task_id), body=np.full((3, 3), 3)).unwrapped
+    env.reset(seed=0)
+    runtime, now = env.runtime, env.runtime.measures()
+    own, _ = env.task.outcome(now, now, runtime.episode)
+    env.reset(seed=0)
+    assert runtime.outcome(now, now, True) == (float(own) - ts.UNSTABLE_COST, True)
+    env.reset(seed=0)
+    assert runtime.outcome(now, now, False)[0] == float(own)
+
+
+def test_an_outcome_of_the_older_form_is_called_without_the_flag():
+    seen = []
+
+    def older(before, after, unstable, episode):
+        seen.append(unstable)
+        return 0.5 - (3.0 if unstable else 0.0), bool(unstable)
+
+    task = dataclasses.replace(ts.task("Walker-v0"), id="Older-v0", outcome=older)
+    voxelgym.add_task(task)
+    env = gym.make("voxelgym/Older-v0", body=np.full((3, 3), 3)).unwrapped
+    env.reset(seed=0)
+    now = env.runtime.measures()
+    assert env.runtime.outcome(now, now, True) == (0.5 - 3.0, True)  # the cost once
+    assert env.runtime.outcome(now, now, False) == (0.5, False)
+    assert seen == [False, False]

@@ -17,13 +17,14 @@ import numba
 import numpy as np
 
 from voxelsim._orientation import orientation_of
+from voxelsim.constants import CELL
 
 # observation pieces
 VEL, POS, OFFSET, REL, ORIENT, FLOOR, CEIL, VALUE, GOAL_DX = range(9)
 # measurements
 M_COM, M_ORIENT, M_HULL, M_SPAN_X, M_SPAN_Y = range(5)
 
-VOXEL = 0.1  # EvoGym's VOXEL_SIZE: its sight distances count voxels
+VOXEL = CELL  # EvoGym's VOXEL_SIZE: its sight distances count voxels
 
 
 @numba.njit(cache=True, nogil=True, error_model="numpy")

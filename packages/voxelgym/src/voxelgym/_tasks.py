@@ -9,6 +9,7 @@ into reward and termination. The single env and the vector env share all of it.
 from __future__ import annotations
 
 import functools
+import inspect
 from collections.abc import Sequence
 from importlib import resources
 from pathlib import Path
@@ -209,6 +210,18 @@ class Programs:
         )  # fmt: skip
 
 
+@functools.cache
+def _takes_unstable(outcome) -> bool:
+    """Whether ``outcome`` is of the older four-argument form (before, after, unstable,
+    episode)."""
+    try:
+        params = inspect.signature(outcome).parameters.values()
+    except (TypeError, ValueError):
+        return False
+    positional = [p for p in params if p.kind in (p.POSITIONAL_ONLY, p.POSITIONAL_OR_KEYWORD)]
+    return len(positional) == 4
+
+
 class EnvTask:
     """One env's task at run time: episode state, reward and termination."""
 
@@ -217,6 +230,7 @@ class EnvTask:
         self.obs_dim = int(programs.obs_dims[world])
         self.meas_dim = int(programs.meas_dims[world])
         self.episode = None
+        self._outcome_takes_unstable = _takes_unstable(spec.outcome)
         self.com_at: dict[str, int] = {}  # object name -> its COM's offset in the measurements
         k = 0
         for m in spec.measures:
@@ -243,10 +257,16 @@ class EnvTask:
         return self.programs.meas[self.world, : self.meas_dim].tolist()
 
     def outcome(self, before: list[float], after: list[float], unstable: bool):
-        """Reward and termination of a step from the measurements before and after it."""
-        reward, terminated = self.spec.outcome(before, after, unstable, self.episode)
+        """Reward and termination of a step from the measurements before and after it: the
+        task's own, and for an unstable step EvoGym's cost and end (the one place)."""
+        if self._outcome_takes_unstable:
+            reward, terminated = self.spec.outcome(before, after, False, self.episode)
+        else:
+            reward, terminated = self.spec.outcome(before, after, self.episode)
         self._write_values()
-        return float(reward), bool(terminated or unstable)
+        if unstable:
+            return float(reward) - ts.UNSTABLE_COST, True
+        return float(reward), bool(terminated)
 
     def com(self, name: str) -> np.ndarray | None:
         """The COM of a measured object at the last kernel run (None if not measured)."""

@@ -226,7 +226,7 @@ def docstring(task: ts.Task) -> str:
 {table}
 
     ## Rewards
-    {task.description} An unstable step costs 3 and ends the episode.
+    {task.description} An unstable step costs {ts.UNSTABLE_COST:g} and ends the episode.
 
     ## Starting State
     {start}

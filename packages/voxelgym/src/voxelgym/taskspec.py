@@ -147,7 +147,8 @@ class Placed:
     y: int
 
 
-Outcome = Callable[[Sequence[float], Sequence[float], bool, Any], tuple[float, bool]]
+Outcome = Callable[[Sequence[float], Sequence[float], Any], tuple[float, bool]]
+UNSTABLE_COST = 3.0  # EvoGym's cost of an unstable step, which also ends the episode
 
 
 @dataclass(frozen=True)
@@ -164,10 +165,13 @@ class Task:
         robot_at: Cell of the bottom-left corner of the robot's whole body array.
         observation: The observation, piece by piece, in order.
         measures: What :attr:`outcome` reads, each step before and after.
-        outcome: ``outcome(before, after, unstable, episode) -> (reward, terminated)``:
-            ``before`` and ``after`` are the measurement values (in :attr:`measures` order)
-            at the previous and the current step, ``episode`` the state
-            :attr:`new_episode` made.
+        outcome: ``outcome(before, after, episode) -> (reward, terminated)``: the task's
+            own reward and goal; ``before`` and ``after`` are the measurement values (in
+            :attr:`measures` order) at the previous and the current step, ``episode`` the
+            state :attr:`new_episode` made. An unstable step is the registry's: it costs
+            :data:`UNSTABLE_COST` and ends the episode, whatever the task (an outcome of the
+            older form ``(before, after, unstable, episode)`` is still called, with
+            ``unstable`` False).
         max_episode_steps: Truncation limit (EvoGym's registration).
         objects: Objects added from single-object files (Traverser's blocks).
         layout: ``layout(rng) -> {name: (x, y)}``: where objects go at each reset (Catcher).

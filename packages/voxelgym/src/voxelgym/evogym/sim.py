@@ -18,7 +18,7 @@ from voxelgym.evogym.world import EvoWorld
 class EvoSim:
     """A simulation of one :class:`EvoWorld` (EvoGym's ``EvoSim``)."""
 
-    VOXEL_SIZE = 0.1
+    VOXEL_SIZE = vs.constants.CELL
 
     def __init__(self, world: EvoWorld) -> None:
         if not isinstance(world, EvoWorld):

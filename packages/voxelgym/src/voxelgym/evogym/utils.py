@@ -13,7 +13,10 @@ from collections import deque
 
 import numpy as np
 
-VOXEL_TYPES = {"EMPTY": 0, "RIGID": 1, "SOFT": 2, "H_ACT": 3, "V_ACT": 4, "FIXED": 5}
+from voxelsim import constants as K
+
+VOXEL_TYPES = {"EMPTY": K.EMPTY, "RIGID": K.RIGID, "SOFT": K.SOFT, "H_ACT": K.H_ACT,
+               "V_ACT": K.V_ACT, "FIXED": K.FIXED}  # fmt: skip
 
 BASELINE_ENV_NAMES = [
     "Walker-v0", "BridgeWalker-v0", "BidirectionalWalker-v0", "Carrier-v0", "Carrier-v1",

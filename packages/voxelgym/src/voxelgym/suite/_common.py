@@ -4,8 +4,9 @@ from __future__ import annotations
 
 import math
 
-VOXEL = 0.1  # EvoGym's VOXEL_SIZE: goals are written as cells * VOXEL, as EvoGym writes them
-PENALTY = 3.0  # an unstable step (EvoGym's "SIMULATION UNSTABLE")
+from voxelsim.constants import CELL
+
+VOXEL = CELL  # EvoGym's VOXEL_SIZE: goals are written as cells * VOXEL, as EvoGym writes them
 
 # Measurement layout every task starts with: Com("robot") -> before[0], before[1]; the
 # tasks that measure the robot's Heading next read it at HEADING
@@ -18,13 +19,11 @@ def upright(heading: float, margin: float = 0.0) -> bool:
 
 
 def walk_to(goal_x: float, bonus: float = 1.0):
-    """Reward the robot's COM x displacement; -3 if unstable; ``bonus`` and the end once
+    """Reward the robot's COM x displacement; ``bonus`` and the end once
     its COM x passes ``goal_x`` (EvoGym's walking tasks)."""
 
-    def outcome(before, after, unstable, episode):
+    def outcome(before, after, episode):
         reward = after[RX] - before[RX]
-        if unstable:
-            reward -= PENALTY
         terminated = False
         if after[RX] > goal_x:
             terminated = True

@@ -1,17 +1,15 @@
 """Balancing (EvoGym ``envs/balance.py``): Balancer-v0 and -v1."""
 
-from voxelgym.suite._common import PENALTY, RX, RY, VOXEL
+from voxelgym.suite._common import RX, RY, VOXEL
 from voxelgym.taskspec import Com, Orientation, Relative, Task, register_task
 
 
 def balance_at(x_goal: float, y_goal: float):
     """Reward moving the COM towards ``(x_goal, y_goal)`` (EvoGym's ``get_reward``)."""
 
-    def outcome(before, after, unstable, episode):
+    def outcome(before, after, episode):
         reward = abs(x_goal - before[RX]) - abs(x_goal - after[RX])
         reward += abs(y_goal - before[RY]) - abs(y_goal - after[RY])
-        if unstable:
-            reward -= PENALTY
         return reward, False
 
     return outcome

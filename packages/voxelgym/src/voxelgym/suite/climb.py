@@ -1,6 +1,6 @@
 """Climbing (EvoGym ``envs/climb.py``): Climber-v0, -v1 and -v2."""
 
-from voxelgym.suite._common import PENALTY, RX, RY, VOXEL
+from voxelgym.suite._common import RX, RY, VOXEL
 from voxelgym.taskspec import (
     CeilingSight,
     Com,
@@ -15,10 +15,8 @@ from voxelgym.taskspec import (
 def climb_to(goal_y: float):
     """Reward the rise of the COM; a bonus of 1 and the end once it passes ``goal_y``."""
 
-    def outcome(before, after, unstable, episode):
+    def outcome(before, after, episode):
         reward = after[RY] - before[RY]
-        if unstable:
-            reward -= PENALTY
         terminated = False
         if after[RY] > goal_y:
             terminated = True
@@ -28,11 +26,9 @@ def climb_to(goal_y: float):
     return outcome
 
 
-def climb_pipe(before, after, unstable, episode):
+def climb_pipe(before, after, episode):
     """Climber-v2: the rise of the COM plus a fifth of its motion to the right."""
     reward = (after[RY] - before[RY]) + (after[RX] - before[RX]) * 0.2
-    if unstable:
-        reward -= PENALTY
     return reward, False
 
 

@@ -2,7 +2,7 @@
 
 import math
 
-from voxelgym.suite._common import HEADING, PENALTY, RX, VOXEL
+from voxelgym.suite._common import HEADING, RX, VOXEL
 from voxelgym.taskspec import Com, Heading, Orientation, Relative, Task, register_task
 
 
@@ -13,7 +13,7 @@ class Flips:
         self.count = 0
 
 
-def flipper(before, after, unstable, flips):
+def flipper(before, after, flips):
     """The change of the unwrapped orientation: a wrap from near 2 pi to near 0 (or back)
     counts a whole turn, as EvoGym counts ``num_flips``."""
     ort_1, ort_2 = before[HEADING], after[HEADING]
@@ -24,8 +24,6 @@ def flipper(before, after, unstable, flips):
         flips.count += 1
     flattened_2 = flips.count * 2 * math.pi + ort_2
     reward = flattened_2 - flattened_1
-    if unstable:
-        reward -= PENALTY
     return reward, after[RX] < 1 * VOXEL
 
 

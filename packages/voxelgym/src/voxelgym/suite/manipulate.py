@@ -1,7 +1,7 @@
 """Moving objects (EvoGym ``envs/manipulate.py``): carrying, pushing, throwing, lifting,
 toppling and sliding a beam, catching."""
 
-from voxelgym.suite._common import PENALTY, RX, RY, VOXEL
+from voxelgym.suite._common import RX, RY, VOXEL
 from voxelgym.taskspec import (
     Com,
     Offset,
@@ -24,13 +24,11 @@ def carry(thresh_y: float, goal_x: float | None):
     plus 10 x the package's change in height while it is below ``thresh_y`` (dropping it
     costs); a bonus of 1 and the end once the robot passes ``goal_x``."""
 
-    def outcome(before, after, unstable, episode):
+    def outcome(before, after, episode):
         reward = (after[OX] - before[OX]) * 0.5
         reward += (after[RX] - before[RX]) * 0.5
         if after[OY] < thresh_y:
             reward += 10 * (after[OY] - before[OY])
-        if unstable:
-            reward -= PENALTY
         terminated = False
         if goal_x is not None and after[RX] > goal_x:
             terminated = True
@@ -40,7 +38,7 @@ def carry(thresh_y: float, goal_x: float | None):
     return outcome
 
 
-def carry_to_table(before, after, unstable, episode):
+def carry_to_table(before, after, episode):
     """CarrySmallRectToTable. EvoGym's first line (twice the package's approach to
     x = 4.85) is overwritten by the second before use, so only the robot's approach to
     x = 4.0 pays; the drop penalty applies below y = 0.6, or 0.4 once the package is past
@@ -51,8 +49,6 @@ def carry_to_table(before, after, unstable, episode):
         thresh = 4.0 * VOXEL
     if after[OY] < thresh:
         reward += 10 * (after[OY] - before[OY])
-    if unstable:
-        reward -= PENALTY
     return reward, False
 
 
@@ -61,14 +57,12 @@ def push(goal_x: float):
     right, plus the decrease of their distance in x, plus 10 x the package's change in height
     once it is below y = 0 (fallen off); a bonus of 1 and the end past ``goal_x``."""
 
-    def outcome(before, after, unstable, episode):
+    def outcome(before, after, episode):
         reward = (after[OX] - before[OX]) * 0.75
         reward += (after[RX] - before[RX]) * 0.5
         reward += abs(before[RX] - before[OX]) - abs(after[RX] - after[OX])
         if after[OY] < 0.0 * VOXEL:
             reward += 10 * (after[OY] - before[OY])
-        if unstable:
-            reward -= PENALTY
         terminated = False
         if after[RX] > goal_x:
             terminated = True
@@ -78,19 +72,17 @@ def push(goal_x: float):
     return outcome
 
 
-def throw(before, after, unstable, episode):
+def throw(before, after, episode):
     """ThrowSmallRect: the package's displacement to the right, plus a quarter of the
     robot's displacement to the left (sign flipped while the robot is left of x = 0)."""
     motion_penalty = (before[RX] - after[RX]) * 0.25
     if after[RX] < 0:
         motion_penalty *= -1
     reward = after[OX] - before[OX] + motion_penalty
-    if unstable:
-        reward -= PENALTY
     return reward, False
 
 
-def lift(before, after, unstable, episode):
+def lift(before, after, episode):
     """LiftSmallRect: 10 x the package's rise, 10 x its approach to x = 0.55, and 20 x the
     robot's change in height while the robot is below y = 0.3."""
     reward = (after[OY] - before[OY]) * 10
@@ -99,12 +91,10 @@ def lift(before, after, unstable, episode):
     thresh = 3
     if after[RY] < thresh * VOXEL:
         reward += 20 * (after[RY] - before[RY])
-    if unstable:
-        reward -= PENALTY
     return reward, False
 
 
-def topple(before, after, unstable, episode):
+def topple(before, after, episode):
     """ToppleBeam: the robot's approach to the beam in x, the beam's motion in x (1 x) and in
     y (3 x, either way), and 10 x its fall; a bonus of 1 and the end once the beam's COM is
     left of x = 0.2."""
@@ -113,21 +103,17 @@ def topple(before, after, unstable, episode):
     reward += abs(after[OY] - before[OY]) * 3.0
     reward += (before[OY] - after[OY]) * 10
     complete = after[OX] < 2 * VOXEL
-    if unstable:
-        reward -= PENALTY
     if complete:
         reward += 1.0
     return reward, complete
 
 
-def slide(before, after, unstable, episode):
+def slide(before, after, episode):
     """SlideBeam: the robot's approach to the beam in x and the beam's displacement in x; a
     bonus of 1 and the end once the beam's COM is left of x = 0.2."""
     reward = abs(before[OX] - before[RX]) - abs(after[OX] - after[RX])
     reward += (after[OX] - before[OX]) * 1.0
     complete = after[OX] < 2 * VOXEL
-    if unstable:
-        reward -= PENALTY
     if complete:
         reward += 1.0
     return reward, complete
@@ -250,15 +236,13 @@ _package_task(
 )
 
 
-def catch(before, after, unstable, episode):
+def catch(before, after, episode):
     """CatchSmallRect: the robot's approach to the package in x, plus 10 x the package's
     change in height while it is below y = 0.5 (letting it fall costs). No end but the step
     limit."""
     reward = abs(before[RX] - before[OX]) - abs(after[RX] - after[OX])
     if after[OY] < 5.0 * VOXEL:
         reward += 10 * (after[OY] - before[OY])
-    if unstable:
-        reward -= PENALTY
     return reward, False
 
 

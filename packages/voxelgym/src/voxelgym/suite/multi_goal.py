@@ -1,6 +1,6 @@
 """Several goals in a row (EvoGym ``envs/multi_goal.py``): BidirectionalWalker."""
 
-from voxelgym.suite._common import PENALTY, RX
+from voxelgym.suite._common import RX
 from voxelgym.taskspec import (
     Com,
     EpisodeValue,
@@ -36,7 +36,7 @@ def draw_goals(rng, lower: int = 20, upper: int = 50, total: int = 100) -> Goals
     return Goals(xs)
 
 
-def biwalk(before, after, unstable, goals: Goals):
+def biwalk(before, after, goals: Goals):
     """GoalBase.get_reward: the current goal pays the robot's approach to it in x and is
     reached within 2 voxels; then the next goal is evaluated in the same step (its reward
     replaces the reached goal's, EvoGym's quirk); all reached: a bonus of 1 and the end."""
@@ -50,8 +50,6 @@ def biwalk(before, after, unstable, goals: Goals):
         if reached:
             goals.current += 1
     done = goals.current == len(goals.xs)
-    if unstable:
-        reward -= PENALTY
     if done:
         reward += 1.0
     return reward, done

@@ -1,7 +1,6 @@
 """Changing shape (EvoGym ``envs/change_shape.py``): the area and span tasks, on flat
 ground, observing only the robot's relative point positions."""
 
-from voxelgym.suite._common import PENALTY
 from voxelgym.taskspec import Com, HullArea, Relative, Span, Task, register_task
 
 SHAPE = 2  # measurements: Com(robot) x, y, then the shape measure
@@ -10,22 +9,18 @@ SHAPE = 2  # measurements: Com(robot) x, y, then the shape measure
 def change(sign: float, scale: float):
     """``scale`` x the change of the shape measure, ``sign`` +1 to grow it, -1 to shrink."""
 
-    def outcome(before, after, unstable, episode):
+    def outcome(before, after, episode):
         if sign > 0:
             reward = (after[SHAPE] - before[SHAPE]) * scale
         else:
             reward = (before[SHAPE] - after[SHAPE]) * scale
-        if unstable:
-            reward -= PENALTY
         return reward, False
 
     return outcome
 
 
-def span_change(before, after, unstable, episode):
+def span_change(before, after, episode):
     reward = after[SHAPE] - before[SHAPE]
-    if unstable:
-        reward -= PENALTY
     return reward, False
 
 

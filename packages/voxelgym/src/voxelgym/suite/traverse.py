@@ -5,7 +5,7 @@ right."""
 
 import math
 
-from voxelgym.suite._common import HEADING, PENALTY, RX, RY, VOXEL, upright
+from voxelgym.suite._common import HEADING, RX, RY, VOXEL, upright
 from voxelgym.taskspec import (
     Com,
     FloorSight,
@@ -20,16 +20,14 @@ from voxelgym.taskspec import (
 
 
 def stairs(goal_x=None, window=None, fall_y=None):
-    """EvoGym's ``StairsBase`` step: the displacement to the right; -3 if unstable; a bonus
+    """EvoGym's ``StairsBase`` step: the displacement to the right; a bonus
     of 2 and the end past ``goal_x``; -3 and the end when the robot's COM falls below
     ``fall_y``; -3 and the end inside the fallen-over orientation window (``window`` is its
     margin: 0 for (pi/2, 3 pi/2), pi/12 for UpStepper's wider one). Checks run in EvoGym's
     order."""
 
-    def outcome(before, after, unstable, episode):
+    def outcome(before, after, episode):
         reward = after[RX] - before[RX]
-        if unstable:
-            reward -= PENALTY
         terminated = False
         if goal_x is not None and after[RX] > goal_x:
             terminated = True

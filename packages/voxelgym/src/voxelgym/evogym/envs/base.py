@@ -13,6 +13,7 @@ from voxelgym._tasks import WORLDS
 from voxelgym.evogym.sim import EvoSim
 from voxelgym.evogym.viewer import EvoViewer
 from voxelgym.evogym.world import EvoWorld
+from voxelsim.constants import ACTION_MAX, ACTION_MIN, CELL
 
 
 class EvoGymReaders:
@@ -126,7 +127,7 @@ class EvoGymBase(EvoGymReaders, gym.Env):
     def step(self, action: dict[str, np.ndarray]) -> bool:
         """Set each robot's action (clipped to [0.6, 1.6]) and step; True when unstable."""
         for robot_name, a in action.items():
-            a = np.clip(np.asarray(a, dtype=np.float64), 0.6, 1.6)
+            a = np.clip(np.asarray(a, dtype=np.float64), ACTION_MIN, ACTION_MAX)
             a[abs(a) < 1e-8] = 0
             self._sim.set_action(robot_name, a)
         done = self._sim.step()
@@ -166,7 +167,7 @@ class BenchmarkUnits:
     EvoGym's world files (shipped with voxelgym)."""
 
     DATA_PATH = str(WORLDS)
-    VOXEL_SIZE = 0.1
+    VOXEL_SIZE = CELL
 
     def pos_at_time(self, time):
         return super().pos_at_time(time) * self.VOXEL_SIZE
