@@ -350,16 +350,9 @@ def _sight_slice(task, kind, points: int) -> tuple[int, object]:
     """Where the task's first ``kind`` sight piece sits in its observation."""
     offset = 0
     for piece in task.observation:
-        if isinstance(piece, kind):
+        if type(piece) is kind:
             return offset, piece
-        if isinstance(piece, ts.Relative):
-            offset += 2 * points
-        elif isinstance(piece, ts.Velocity | ts.Position | ts.Offset):
-            offset += 2
-        elif isinstance(piece, ts.FloorSight | ts.CeilingSight):
-            offset += 2 * piece.reach + 1
-        else:
-            offset += 1
+        offset += piece.size({"robot": points})
     return -1, None
 
 

@@ -25,7 +25,6 @@ import numpy as np
 import pytest
 
 import voxelgym
-from voxelgym import taskspec as ts
 from voxelgym.suite.multi_goal import Goals
 
 DATA = Path(__file__).parent / "data" / "evogym_tasks.npz"
@@ -58,16 +57,12 @@ def compared(env, step: int) -> np.ndarray:
     column whose edge a terrain point sits on within 1e-9 voxels (its inclusion is decided by
     the last bit of the robot's COM, which then differs from EvoGym's by rounding)."""
     spec, sim = env.task, env.simulator
-    n = sim.object_slice(0, "robot").stop - sim.object_slice(0, "robot").start
+    points = {n: len(sim.positions(0, n)) for n in spec.named_objects()}
     keep, k = [], 0
     for piece in spec.observation:
-        if isinstance(piece, ts.Relative):
-            keep += [True] * (2 * n)
-        elif isinstance(piece, ts.Velocity | ts.Position | ts.Offset):
-            keep += [True, True]
-        elif isinstance(piece, ts.Orientation):
+        if piece.sensitive_to == "turn":
             keep.append(step == 0 or not _unturned(sim.orientation(0, piece.name)))
-        elif isinstance(piece, ts.FloorSight | ts.CeilingSight):
+        elif piece.sensitive_to == "edge":
             c = sim.positions(0, piece.name).mean(axis=0) / 0.1
             terrain = np.concatenate([sim.positions(0, t) for t in piece.terrain]) / 0.1
             for col in range(-piece.reach, piece.reach + 1):
@@ -76,7 +71,8 @@ def compared(env, step: int) -> np.ndarray:
                 tie |= bool(np.isclose(terrain[:, 1], c[1], rtol=0, atol=1e-9).any())
                 keep.append(step == 0 or not tie)
         else:
-            keep.append(True)
+            assert piece.sensitive_to is None, piece
+            keep += [True] * piece.size(points)
         k = len(keep)
     assert k == env.observation_space.shape[0]
     return np.array(keep)

@@ -185,3 +185,40 @@ def test_an_outcome_of_the_older_form_is_called_without_the_flag():
     assert env.runtime.outcome(now, now, True) == (0.5 - 3.0, True)  # the cost once
     assert env.runtime.outcome(now, now, False) == (0.5, False)
     assert seen == [False, False]
+
+
+@pytest.mark.parametrize("task_id", sorted(ts.TASKS))
+def test_every_compiled_row_reads_real_slots_and_only_its_own_fields(task_id):
+    """Each kernel row field means one thing: object fields are slots of the env's objects
+    (or unused), an episode value's index is not a slot. Before, EpisodeValue put its value
+    index where the kernel read an object slot (an out-of-bounds read on
+    BidirectionalWalker-v0, its value unused)."""
+    task = ts.task(task_id)
+    env = gym.make(voxelgym.env_id(task_id), body=np.full((3, 3), 3)).unwrapped
+    programs = env.programs
+    n_slots = len(task.named_objects()) + sum(len(p.contiguous()) for p in task.observation)
+    ranges = programs.ranges[0, :n_slots]
+    assert (ranges[:, 1] > ranges[:, 0]).all()  # every slot is an object with points
+    assert programs.op_count[0] == len(task.observation)
+    columns = dict(zip(ts.OP_FIELDS, programs.ops[0, : programs.op_count[0]].T, strict=True))
+    for o, piece in enumerate(task.observation):
+        row = {name: int(col[o]) for name, col in columns.items()}
+        assert row["code"] == piece.code
+        if isinstance(piece, ts.EpisodeValue):
+            assert row["obj"] == row["other"] == ts.UNUSED
+        else:
+            assert 0 <= row["obj"] < n_slots
+        if isinstance(piece, ts.EpisodeValue | ts.GoalOffset):
+            assert 0 <= row["value"] < programs.values.shape[1]
+        else:
+            assert row["value"] == ts.UNUSED
+        if isinstance(piece, ts.Offset):
+            assert 0 <= row["other"] < n_slots
+        elif isinstance(piece, ts.FloorSight | ts.CeilingSight):
+            assert row["other"] + row["count"] <= n_slots
+            assert row["count"] == len(piece.terrain)
+        elif not isinstance(piece, ts.EpisodeValue):
+            assert row["other"] == ts.UNUSED
+    for m, (code, slot) in zip(task.measures, programs.mops[0], strict=False):
+        assert code == m.code
+        assert 0 <= slot < n_slots

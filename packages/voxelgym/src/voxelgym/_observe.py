@@ -6,9 +6,11 @@ this kernel runs for every env of a simulator at once. The single env and the ve
 the same kernel, so their numbers are identical; in the vector env it replaces a dozen small
 numpy calls per env and step.
 
-Program rows: ``ops[i, j] = (code, a, b, c, d)`` with ``op_float[i, j]``; ``a`` and ``b``
-are object slots (rows of ``ranges[i]``, the point ranges of the env's named objects),
-``c`` a count and ``d`` a distance in voxels. Measurement rows: ``mops[i, j] = (code, a)``.
+Program rows: ``ops[i, j]`` holds the integer fields of a piece's
+:class:`~voxelgym.taskspec.OpRow` (columns ``CODE, OBJ, OTHER, COUNT, REACH, VALUE``: object
+slots are rows of ``ranges[i]``, the point ranges of the env's objects; -1 where unused) and
+``op_float[i, j]`` its real field. The kernel reads a field only where the piece uses it.
+Measurement rows: ``mops[i, j] = (code, slot)``.
 """
 
 from __future__ import annotations
@@ -16,13 +18,29 @@ from __future__ import annotations
 import numba
 import numpy as np
 
+from voxelgym.taskspec import (
+    CEIL,
+    FLOOR,
+    GOAL_DX,
+    M_COM,
+    M_HULL,
+    M_ORIENT,
+    M_SPAN_X,
+    M_SPAN_Y,
+    OFFSET,
+    OP_FIELDS,
+    ORIENT,
+    POS,
+    REL,
+    VALUE,
+    VEL,
+)
 from voxelsim._orientation import orientation_of
 from voxelsim.constants import CELL
 
-# observation pieces
-VEL, POS, OFFSET, REL, ORIENT, FLOOR, CEIL, VALUE, GOAL_DX = range(9)
-# measurements
-M_COM, M_ORIENT, M_HULL, M_SPAN_X, M_SPAN_Y = range(5)
+# the columns of a row, by the OpRow field each holds
+CODE, OBJ, OTHER = OP_FIELDS.index("code"), OP_FIELDS.index("obj"), OP_FIELDS.index("other")
+COUNT, REACH, VALUE_AT = (OP_FIELDS.index(f) for f in ("count", "reach", "value"))
 
 VOXEL = CELL  # EvoGym's VOXEL_SIZE: its sight distances count voxels
 
@@ -137,44 +155,47 @@ def observe(pos, vel, init, ranges, ops, op_count, op_float, mops, mop_count, va
     scratch = np.empty(3 * max(1, np.max(ranges[:, :, 1] - ranges[:, :, 0])))  # orientation
     for j in range(envs.shape[0]):
         i = envs[j]
-        row = obs[i]
+        obs_row = obs[i]
         k = 0
         for o in range(op_count[i]):
-            code, a, b, c, d = ops[i, o, 0], ops[i, o, 1], ops[i, o, 2], ops[i, o, 3], ops[i, o, 4]
-            lo, hi = ranges[i, a, 0], ranges[i, a, 1]
+            row = ops[i, o]
+            code = row[CODE]
+            if code == VALUE:  # no object: the episode value alone
+                obs_row[k] = min(max(values[i, row[VALUE_AT]], -bound), bound)
+                k += 1
+                continue
+            lo, hi = ranges[i, row[OBJ], 0], ranges[i, row[OBJ], 1]
             if code == VEL:
-                row[k] = min(max(_mean(vel, lo, hi, 0), -bound), bound)
-                row[k + 1] = min(max(_mean(vel, lo, hi, 1), -bound), bound)
+                obs_row[k] = min(max(_mean(vel, lo, hi, 0), -bound), bound)
+                obs_row[k + 1] = min(max(_mean(vel, lo, hi, 1), -bound), bound)
                 k += 2
             elif code == POS:
-                row[k] = min(max(_mean(pos, lo, hi, 0), -bound), bound)
-                row[k + 1] = min(max(_mean(pos, lo, hi, 1), -bound), bound)
+                obs_row[k] = min(max(_mean(pos, lo, hi, 0), -bound), bound)
+                obs_row[k + 1] = min(max(_mean(pos, lo, hi, 1), -bound), bound)
                 k += 2
             elif code == OFFSET:
-                lo2, hi2 = ranges[i, b, 0], ranges[i, b, 1]
+                lo2, hi2 = ranges[i, row[OTHER], 0], ranges[i, row[OTHER], 1]
                 dx = _mean(pos, lo, hi, 0) - _mean(pos, lo2, hi2, 0)
                 dy = _mean(pos, lo, hi, 1) - _mean(pos, lo2, hi2, 1)
-                row[k] = min(max(dx, -bound), bound)
-                row[k + 1] = min(max(dy, -bound), bound)
+                obs_row[k] = min(max(dx, -bound), bound)
+                obs_row[k + 1] = min(max(dy, -bound), bound)
                 k += 2
             elif code == REL:
                 n = hi - lo
                 rx, ry = _mean(pos, lo, hi, 0), _mean(pos, lo, hi, 1)
                 for p in range(n):
-                    row[k + p] = min(max(pos[lo + p, 0] - rx, -bound), bound)
-                    row[k + n + p] = min(max(pos[lo + p, 1] - ry, -bound), bound)
+                    obs_row[k + p] = min(max(pos[lo + p, 0] - rx, -bound), bound)
+                    obs_row[k + n + p] = min(max(pos[lo + p, 1] - ry, -bound), bound)
                 k += 2 * n
             elif code == ORIENT:
-                row[k] = min(max(orientation_of(pos, init, lo, hi, scratch), -bound), bound)
+                obs_row[k] = min(max(orientation_of(pos, init, lo, hi, scratch), -bound), bound)
                 k += 1
             elif code in (FLOOR, CEIL):
-                k += _sight(pos, lo, hi, ranges[i], b, c, d, op_float[i, o], code == FLOOR,
-                            row, k, bound)  # fmt: skip
-            elif code == VALUE:
-                row[k] = min(max(values[i, a], -bound), bound)
-                k += 1
+                k += _sight(pos, lo, hi, ranges[i], row[OTHER], row[COUNT], row[REACH],
+                            op_float[i, o], code == FLOOR, obs_row, k, bound)  # fmt: skip
             elif code == GOAL_DX:
-                row[k] = min(max(values[i, b] - _mean(pos, lo, hi, 0), -bound), bound)
+                obs_row[k] = min(max(values[i, row[VALUE_AT]] - _mean(pos, lo, hi, 0), -bound),
+                                 bound)  # fmt: skip
                 k += 1
         m = 0
         for o in range(mop_count[i]):

@@ -113,60 +113,25 @@ def _check_free(spec: ts.Task, robot: vs.WorldObject, objects: Sequence[vs.World
 
 
 # ---------------------------------------------------------------------------- programs
-_PIECE_CODES = {
-    ts.Velocity: _observe.VEL,
-    ts.Position: _observe.POS,
-    ts.Offset: _observe.OFFSET,
-    ts.Relative: _observe.REL,
-    ts.Orientation: _observe.ORIENT,
-    ts.FloorSight: _observe.FLOOR,
-    ts.CeilingSight: _observe.CEIL,
-    ts.EpisodeValue: _observe.VALUE,
-    ts.GoalOffset: _observe.GOAL_DX,
-}
-_MEASURE_CODES = {
-    ts.Com: _observe.M_COM,
-    ts.Heading: _observe.M_ORIENT,
-    ts.HullArea: _observe.M_HULL,
-}
-
-
 def _compile(spec: ts.Task, sim: vs.Simulator, world: int):
-    """One env's program: object slots (point ranges), observation ops, measurement ops."""
+    """One env's program: object slots (point ranges), observation rows (each piece's own
+    :class:`~voxelgym.taskspec.OpRow`), measurement rows ``(code, slot)``."""
     slots: list[str] = list(spec.named_objects())
-    ops, floats = [], []
+    rows = []
     for piece in spec.observation:
-        code = _PIECE_CODES[type(piece)]
-        if isinstance(piece, ts.FloorSight | ts.CeilingSight):
+        first = ts.UNUSED
+        if piece.contiguous():
             first = len(slots)
-            slots.extend(piece.terrain)
-            ops.append((code, slots.index(piece.name), first, len(piece.terrain), piece.reach))
-            floats.append(float(piece.sight_range))
-        elif isinstance(piece, ts.Offset):
-            ops.append((code, slots.index(piece.name), slots.index(piece.origin), 0, 0))
-            floats.append(0.0)
-        elif isinstance(piece, ts.EpisodeValue):
-            ops.append((code, piece.index, 0, 0, 0))
-            floats.append(0.0)
-        elif isinstance(piece, ts.GoalOffset):
-            ops.append((code, slots.index(piece.name), piece.index, 0, 0))
-            floats.append(0.0)
-        else:
-            ops.append((code, slots.index(piece.name), 0, 0, 0))
-            floats.append(0.0)
-    mops = []
-    for m in spec.measures:
-        if isinstance(m, ts.Span):
-            code = _observe.M_SPAN_X if m.axis == 0 else _observe.M_SPAN_Y
-        else:
-            code = _MEASURE_CODES[type(m)]
-        mops.append((code, slots.index(m.name)))
+            slots.extend(piece.contiguous())
+        rows.append(piece.row(slots.index, first))
+    mops = [(m.code, slots.index(m.name)) for m in spec.measures]
     ranges = []
     for name in slots:
         sl = sim.object_slice(world, name)
         ranges.append((sl.start, sl.stop))
     points = {n: hi - lo for n, (lo, hi) in zip(slots, ranges, strict=True)}
-    return ranges, ops, floats, mops, spec.observation_size(points)
+    ops = [tuple(getattr(r, f) for f in ts.OP_FIELDS) for r in rows]
+    return ranges, ops, [r.real for r in rows], mops, spec.observation_size(points)
 
 
 def _stack(rows: list[list[tuple]], width: int, fill=0, dtype=np.int64) -> np.ndarray:
@@ -185,7 +150,7 @@ class Programs:
         self.sim = sim
         compiled = [_compile(s, sim, i) for i, s in enumerate(specs)]
         self.ranges = _stack([c[0] for c in compiled], 2)
-        self.ops = _stack([c[1] for c in compiled], 5)
+        self.ops = _stack([c[1] for c in compiled], len(ts.OP_FIELDS), ts.UNUSED)
         self.op_count = np.array([len(c[1]) for c in compiled], dtype=np.int64)
         floats = [[(f,) for f in c[2]] for c in compiled]
         self.op_float = _stack(floats, 1, 0.0, np.float64)[:, :, 0]

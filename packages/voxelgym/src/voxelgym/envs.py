@@ -168,36 +168,10 @@ class VoxelEnv(gym.Env):
             self._window.close()
 
 
-def _piece_rows(task: ts.Task) -> list[tuple[str, str, str]]:
-    """(size, what, unit) of every observation piece, for the env docstring's table."""
-    rows = []
-    for p in task.observation:
-        if isinstance(p, ts.Velocity):
-            rows.append(("2", f"{p.name} centre-of-mass velocity (x, y)", "sim units/s"))
-        elif isinstance(p, ts.Position):
-            rows.append(("2", f"{p.name} centre of mass (x, y)", "sim units"))
-        elif isinstance(p, ts.Offset):
-            rows.append(("2", f"{p.name} COM minus {p.origin} COM (x, y)", "sim units"))
-        elif isinstance(p, ts.Relative):
-            rows.append(("2n", f"x of each {p.name} point minus its COM x, then y", "sim units"))
-        elif isinstance(p, ts.Orientation):
-            rows.append(("1", f"{p.name} orientation since reset, [0, 2 pi], ccw", "radians"))
-        elif isinstance(p, ts.FloorSight | ts.CeilingSight):
-            where = "down to" if isinstance(p, ts.FloorSight) else "up to"
-            rows.append((str(2 * p.reach + 1), f"distance {where} {', '.join(p.terrain[:3])}"
-                         f"{' ...' if len(p.terrain) > 3 else ''} per voxel column within "
-                         f"{p.reach} of the {p.name} COM, at most {p.sight_range:g} voxels",
-                         "sim units"))  # fmt: skip
-        elif isinstance(p, ts.EpisodeValue):
-            rows.append(("1", f"episode value {p.index} (see Rewards)", ""))
-        elif isinstance(p, ts.GoalOffset):
-            rows.append(("1", f"episode value {p.index} minus the {p.name} COM x", "sim units"))
-    return rows
-
-
 def docstring(task: ts.Task) -> str:
     """The env's documentation in gymnasium's sections, written from the task's entry."""
-    table = "\n".join(f"    | {n} | {w} | {u} |" for n, w, u in _piece_rows(task))
+    rows = (piece.describe() for piece in task.observation)
+    table = "\n".join(f"    | {n} | {w} | {u} |" for n, w, u in rows)
     start = (
         "Random: " + ("the object layout " if task.layout else "")
         + ("the episode's goals " if task.new_episode and task.values else "")

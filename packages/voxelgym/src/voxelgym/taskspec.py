@@ -11,53 +11,168 @@ all read :data:`TASKS`. This module imports numpy only.
 from __future__ import annotations
 
 import difflib
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, fields
-from typing import Any
+from typing import Any, ClassVar, NamedTuple
 
 import numpy as np
 
 # ------------------------------------------------------------------ observation pieces
+# Each piece is one declaration: its opcode, the objects it reads, its size, the kernel row
+# it compiles to, its row of the env docstring's table, and what makes its value sensitive
+# to the last bit of a position (the fidelity test's concern).
+
+# the observation kernel's opcodes (voxelgym._observe dispatches on them)
+VEL, POS, OFFSET, REL, ORIENT, FLOOR, CEIL, VALUE, GOAL_DX = range(9)
+UNUSED = -1  # a row field the piece does not use
+
+
+class OpRow(NamedTuple):
+    """One compiled piece, each field meaning one thing: the opcode, the slot of the object
+    it reads and of a second one (an origin, or the first terrain object), the number of
+    terrain objects, a reach in voxel columns, an episode value's index, and a range in
+    voxels."""
+
+    code: int
+    obj: int = UNUSED
+    other: int = UNUSED
+    count: int = 0
+    reach: int = 0
+    value: int = UNUSED
+    real: float = 0.0
+
+
+OP_FIELDS = OpRow._fields[:-1]  # the integer fields, in the kernel's column order
+Slot = Callable[[str], int]
+
+
+class _Piece:
+    """What every observation piece declares (the subclasses below are the pieces)."""
+
+    code: ClassVar[int]
+    sensitive_to: ClassVar[str | None] = None  # "turn": an unturned orientation; "edge":
+    # a terrain point on a sight column's edge (both decided by a position's last bit)
+
+    def objects(self) -> tuple[str, ...]:
+        """The objects it reads, each its own slot (first use order)."""
+        return (self.name,)
+
+    def contiguous(self) -> tuple[str, ...]:
+        """Objects it reads as one run of consecutive slots (a sight's terrain): given slots
+        of their own after the named objects, the first passed to :meth:`row`."""
+        return ()
+
+    def size(self, points: Mapping[str, int]) -> int:
+        """Its number of entries, given each object's point count."""
+        return 2
+
+    def row(self, slot: Slot, first_terrain: int) -> OpRow:
+        return OpRow(self.code, obj=slot(self.name))
+
+    def describe(self) -> tuple[str, str, str]:
+        """(size, what, unit): its row of the env docstring's observation table."""
+        raise NotImplementedError
 
 
 @dataclass(frozen=True)
-class Velocity:
+class Velocity(_Piece):
     """The object's centre-of-mass velocity (x, y): EvoGym's ``get_vel_com_obs``."""
 
     name: str = "robot"
+    code: ClassVar[int] = VEL
+
+    def describe(self):
+        return "2", f"{self.name} centre-of-mass velocity (x, y)", "sim units/s"
 
 
 @dataclass(frozen=True)
-class Position:
+class Position(_Piece):
     """The object's centre of mass (x, y): EvoGym's ``get_pos_com_obs``."""
 
     name: str = "robot"
+    code: ClassVar[int] = POS
+
+    def describe(self):
+        return "2", f"{self.name} centre of mass (x, y)", "sim units"
 
 
 @dataclass(frozen=True)
-class Offset:
+class Offset(_Piece):
     """Centre of mass of ``name`` minus that of ``origin`` (x, y), e.g. package - robot."""
 
     name: str
     origin: str = "robot"
+    code: ClassVar[int] = OFFSET
+
+    def objects(self):
+        return (self.name, self.origin)
+
+    def row(self, slot, first_terrain):
+        return OpRow(self.code, obj=slot(self.name), other=slot(self.origin))
+
+    def describe(self):
+        return "2", f"{self.name} COM minus {self.origin} COM (x, y)", "sim units"
 
 
 @dataclass(frozen=True)
-class Relative:
+class Relative(_Piece):
     """Every point of the object minus its COM: all x, then all y (``get_relative_pos_obs``)."""
 
     name: str = "robot"
+    code: ClassVar[int] = REL
+
+    def size(self, points):
+        return 2 * points[self.name]
+
+    def describe(self):
+        return "2n", f"x of each {self.name} point minus its COM x, then y", "sim units"
 
 
 @dataclass(frozen=True)
-class Orientation:
+class Orientation(_Piece):
     """The object's rotation since reset in [0, 2 pi] (``get_ort_obs``, physics §6)."""
 
     name: str = "robot"
+    code: ClassVar[int] = ORIENT
+    sensitive_to: ClassVar[str | None] = "turn"
+
+    def size(self, points):
+        return 1
+
+    def describe(self):
+        return "1", f"{self.name} orientation since reset, [0, 2 pi], ccw", "radians"
+
+
+class _Sight(_Piece):
+    """Floor and ceiling sight: the object and its terrain objects (contiguous slots)."""
+
+    sensitive_to: ClassVar[str | None] = "edge"
+    looking: ClassVar[str]
+
+    def objects(self):
+        return (self.name, *self.terrain)
+
+    def contiguous(self):
+        return self.terrain
+
+    def size(self, points):
+        return 2 * self.reach + 1
+
+    def row(self, slot, first_terrain):
+        return OpRow(self.code, obj=slot(self.name), other=first_terrain,
+                     count=len(self.terrain), reach=self.reach,
+                     real=float(self.sight_range))  # fmt: skip
+
+    def describe(self):
+        more = " ..." if len(self.terrain) > 3 else ""
+        return (str(2 * self.reach + 1),
+                f"distance {self.looking} {', '.join(self.terrain[:3])}{more} per voxel column "
+                f"within {self.reach} of the {self.name} COM, at most {self.sight_range:g} "
+                "voxels", "sim units")  # fmt: skip
 
 
 @dataclass(frozen=True)
-class FloorSight:
+class FloorSight(_Sight):
     """Distance down to the terrain in each voxel column within ``reach`` columns of the
     object's COM, at most ``sight_range`` voxels (``get_floor_obs``): ``2 reach + 1`` values."""
 
@@ -65,37 +180,66 @@ class FloorSight:
     reach: int
     sight_range: float = 5.0
     name: str = "robot"
+    code: ClassVar[int] = FLOOR
+    looking: ClassVar[str] = "down to"
 
 
 @dataclass(frozen=True)
-class CeilingSight:
+class CeilingSight(_Sight):
     """As :class:`FloorSight`, looking up (``get_ceil_obs``)."""
 
     terrain: tuple[str, ...]
     reach: int
     sight_range: float = 5.0
     name: str = "robot"
+    code: ClassVar[int] = CEIL
+    looking: ClassVar[str] = "up to"
 
 
 @dataclass(frozen=True)
-class EpisodeValue:
+class EpisodeValue(_Piece):
     """One number the task's episode state provides (``Task.values``), e.g. a goal index."""
 
     index: int
+    code: ClassVar[int] = VALUE
+
+    def objects(self):
+        return ()
+
+    def size(self, points):
+        return 1
+
+    def row(self, slot, first_terrain):
+        return OpRow(self.code, value=self.index)
+
+    def describe(self):
+        return "1", f"episode value {self.index} (see Rewards)", ""
 
 
 @dataclass(frozen=True)
-class GoalOffset:
+class GoalOffset(_Piece):
     """Episode value ``index`` (an x position) minus the object's COM x."""
 
     index: int
     name: str = "robot"
+    code: ClassVar[int] = GOAL_DX
+
+    def size(self, points):
+        return 1
+
+    def row(self, slot, first_terrain):
+        return OpRow(self.code, obj=slot(self.name), value=self.index)
+
+    def describe(self):
+        return "1", f"episode value {self.index} minus the {self.name} COM x", "sim units"
 
 
 Piece = Velocity | Position | Offset | Relative | Orientation | FloorSight | CeilingSight
 Piece = Piece | EpisodeValue | GoalOffset
 
 # ------------------------------------------------------------------ measurements
+# the measurement kernel's opcodes
+M_COM, M_ORIENT, M_HULL, M_SPAN_X, M_SPAN_Y = range(5)
 
 
 @dataclass(frozen=True)
@@ -103,6 +247,8 @@ class Com:
     """Measurement: the object's centre of mass, two values (x, y)."""
 
     name: str = "robot"
+    code: ClassVar[int] = M_COM
+    size: ClassVar[int] = 2
 
 
 @dataclass(frozen=True)
@@ -110,6 +256,8 @@ class Heading:
     """Measurement: the object's orientation (physics §6), one value."""
 
     name: str = "robot"
+    code: ClassVar[int] = M_ORIENT
+    size: ClassVar[int] = 1
 
 
 @dataclass(frozen=True)
@@ -117,6 +265,8 @@ class HullArea:
     """Measurement: the area of the convex hull of the object's points, as EvoGym finds it."""
 
     name: str = "robot"
+    code: ClassVar[int] = M_HULL
+    size: ClassVar[int] = 1
 
 
 @dataclass(frozen=True)
@@ -125,13 +275,18 @@ class Span:
 
     axis: int
     name: str = "robot"
+    size: ClassVar[int] = 1
+
+    @property
+    def code(self) -> int:
+        return M_SPAN_X if self.axis == 0 else M_SPAN_Y
 
 
 Measure = Com | Heading | HullArea | Span
 
 
 def measure_size(m: Measure) -> int:
-    return 2 if isinstance(m, Com) else 1
+    return m.size
 
 
 # ------------------------------------------------------------------ the task
@@ -206,45 +361,21 @@ class Task:
 
     def named_objects(self) -> tuple[str, ...]:
         """Objects the observation and measurements refer to, in first-use order."""
-        names: list[str] = []
-
-        def add(n: str) -> None:
+        names: list[str] = ["robot"]
+        wanted = [n for piece in self.observation for n in piece.objects()]
+        wanted += [m.name for m in self.measures] + list(self.tracked)
+        for n in wanted:
             if n not in names:
                 names.append(n)
-
-        add("robot")
-        for piece in self.observation:
-            if isinstance(piece, Offset):
-                add(piece.name)
-                add(piece.origin)
-            elif isinstance(piece, FloorSight | CeilingSight):
-                add(piece.name)
-                for t in piece.terrain:
-                    add(t)
-            elif hasattr(piece, "name"):
-                add(piece.name)
-        for m in self.measures:
-            add(m.name)
-        for t in self.tracked:
-            add(t)
         return tuple(names)
 
     def head_size(self) -> int:
         """Observation entries that do not depend on the robot's point count."""
-        size = 0
-        for piece in self.observation:
-            if isinstance(piece, Velocity | Position | Offset):
-                size += 2
-            elif isinstance(piece, FloorSight | CeilingSight):
-                size += 2 * piece.reach + 1
-            elif not isinstance(piece, Relative):
-                size += 1
-        return size
+        return sum(p.size({}) for p in self.observation if not isinstance(p, Relative))
 
     def observation_size(self, points: dict[str, int]) -> int:
         """Observation length given each object's point count."""
-        rel = sum(2 * points[p.name] for p in self.observation if isinstance(p, Relative))
-        return self.head_size() + rel
+        return sum(piece.size(points) for piece in self.observation)
 
 
 TASKS: dict[str, Task] = {}

@@ -169,7 +169,7 @@ _package_task(
     "get in x, minus 10 times the box's fall once it drops off the terrain; reaching "
     "x = 9.9 ends the episode with a bonus of 1.",
     (1, 1),
-    push(99 * 0.1),
+    push(99 * VOXEL),
     500,
     "evogym.envs.manipulate:PushSmallRect",
 )

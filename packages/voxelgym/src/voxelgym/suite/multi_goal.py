@@ -1,6 +1,6 @@
 """Several goals in a row (EvoGym ``envs/multi_goal.py``): BidirectionalWalker."""
 
-from voxelgym.suite._common import RX
+from voxelgym.suite._common import RX, VOXEL
 from voxelgym.taskspec import (
     Com,
     EpisodeValue,
@@ -20,7 +20,7 @@ class Goals:
 
     def target(self) -> float:
         """The current goal's x in sim units (the last one once all are reached)."""
-        return self.xs[min(self.current, len(self.xs) - 1)] * 0.1
+        return self.xs[min(self.current, len(self.xs) - 1)] * VOXEL
 
 
 def draw_goals(rng, lower: int = 20, upper: int = 50, total: int = 100) -> Goals:
@@ -43,10 +43,10 @@ def biwalk(before, after, goals: Goals):
     reward, reached = 0, True
     while reached and goals.current != len(goals.xs):
         x_goal = goals.xs[goals.current]
-        dist_init = abs(x_goal * 0.1 - before[RX])
-        dist_final = abs(x_goal * 0.1 - after[RX])
+        dist_init = abs(x_goal * VOXEL - before[RX])
+        dist_final = abs(x_goal * VOXEL - after[RX])
         reward = dist_init - dist_final
-        reached = dist_final < 2 * 0.1
+        reached = dist_final < 2 * VOXEL
         if reached:
             goals.current += 1
     done = goals.current == len(goals.xs)
