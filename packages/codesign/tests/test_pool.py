@@ -93,3 +93,24 @@ def test_a_failing_shard_reports_the_error_and_the_pool_goes_on():
         with pytest.raises(WorkerError, match="a worker failed"):
             pool.submit(bad, priority=0).result(timeout=300)
         assert pool.submit(job(5, target=0), priority=0).result(timeout=300)[0]["budget"] == 0
+
+
+def test_the_pool_counts_where_the_workers_time_goes():
+    """The shards' phases (rollout, update, evaluation) sum within their busy time, a gap
+    with no shard queued counts as every worker idle, and the shares add up to 1."""
+    import time
+
+    with LocalPool(1) as pool:
+        pool.submit(job(1), priority=0).result(timeout=300)
+        time.sleep(0.6)  # the run "fits and decides": no shard queued or running
+        result = pool.submit(job(2), priority=0).result(timeout=300)
+        stats = pool.stats
+        assert set(result[0]["seconds"]) == {"rollout", "update", "evaluation"}
+        assert all(stats.phase_seconds[p] > 0 for p in ("rollout", "update", "evaluation"))
+        assert sum(stats.phase_seconds.values()) <= stats.busy_seconds
+        assert stats.idle_seconds >= 0.5
+        shares = stats.time_shares(pool.workers)
+    assert set(shares) == {"rollout", "update", "evaluation", "shard setup", "all idle",
+                           "partly idle"}  # fmt: skip
+    assert sum(shares.values()) == pytest.approx(1.0, abs=0.05)
+    assert shares["all idle"] > 0

@@ -62,10 +62,39 @@ class PoolStats:
     body_iterations: int = 0
     busy_seconds: float = 0.0  # summed over workers: a shard's time on its worker
     retried: int = 0
+    # the shards' own phases, summed over workers (training.py's per-member "seconds"):
+    # rollout (env steps and the policy's sampling), update, evaluation episodes
+    phase_seconds: dict[str, float] = field(default_factory=dict)
+    # wall seconds with no shard queued or running, since the first shard: every worker idle
+    # while the runs fit curves and decide (and store) between their shards
+    idle_seconds: float = 0.0
+
+    first_shard: float | None = None  # when the first shard was submitted
 
     def utilisation(self, workers: int) -> float:
         wall = time.perf_counter() - self.started
         return self.busy_seconds / max(wall * workers, 1e-9)
+
+    def time_shares(self, workers: int) -> dict[str, float]:
+        """Where the workers' time went since the first shard, as shares of workers x wall:
+        the shards' rollouts, updates and evaluation episodes, the rest of their time (envs
+        built, controllers loaded and saved, the engine's first compile), workers idle while
+        others finished a step's last shards, and every worker idle while the runs fitted,
+        decided and stored (no shard queued or running)."""
+        if self.first_shard is None:
+            return {}
+        total = max((time.perf_counter() - self.first_shard) * workers, 1e-9)
+        phases = {k: self.phase_seconds.get(k, 0.0) for k in ("rollout", "update", "evaluation")}
+        shares = {k: v / total for k, v in phases.items()}
+        shares["shard setup"] = max(self.busy_seconds - sum(phases.values()), 0.0) / total
+        shares["all idle"] = min(self.idle_seconds * workers / total, 1.0)
+        shares["partly idle"] = max(1.0 - sum(shares.values()), 0.0)
+        return shares
+
+    def time_text(self, workers: int) -> str:
+        """:meth:`time_shares` in one line."""
+        shares = self.time_shares(workers)
+        return ", ".join(f"{name} {share:.0%}" for name, share in shares.items())
 
 
 class ShardPool:
@@ -81,6 +110,9 @@ class ShardPool:
         self._closed = False
         self.stats = PoolStats()
         self._thread: threading.Thread | None = None
+        self._open = 0  # shards submitted and not yet done
+        self._idle_since: float | None = None
+        self._open_lock = threading.Lock()
 
     def _start(self) -> None:
         self._thread = threading.Thread(target=self._guarded, name="shard-pool", daemon=True)
@@ -107,9 +139,25 @@ class ShardPool:
                 raise WorkerError("the worker pool is closed")
             item = _Queued(priority, next(self._order), job, future, progress)
             heapq.heappush(self._queue, item)
+            self._opened()
             self._cond.notify_all()
+        future.add_done_callback(self._closed_one)
         self._wake()
         return future
+
+    def _opened(self) -> None:
+        with self._open_lock:
+            if self.stats.first_shard is None:
+                self.stats.first_shard = time.perf_counter()
+            if self._open == 0 and self._idle_since is not None:
+                self.stats.idle_seconds += time.perf_counter() - self._idle_since
+            self._open += 1
+
+    def _closed_one(self, _future: Future) -> None:
+        with self._open_lock:
+            self._open -= 1
+            if self._open == 0:
+                self._idle_since = time.perf_counter()
 
     def _wake(self) -> None: ...
 
@@ -125,6 +173,9 @@ class ShardPool:
         self.stats.shards += 1
         self.stats.busy_seconds += seconds
         self.stats.body_iterations += item.job.iterations * len(item.job.ids)
+        for member in result:
+            for phase, value in member.get("seconds", {}).items():
+                self.stats.phase_seconds[phase] = self.stats.phase_seconds.get(phase, 0.0) + value
         item.future.set_result(result)
 
     def _retry_or_fail(self, item: _Queued, why: str) -> None:

@@ -11,6 +11,7 @@ segment boundaries are fixed by the config and never by when a run was interrupt
 from __future__ import annotations
 
 import io
+import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
 
@@ -187,7 +188,10 @@ def _train_members(job: SegmentJob, members: list[int], progress) -> list[dict]:
         trainer.train(1)
         if progress is not None:
             progress(done + 1)
+    before_episode = time.perf_counter()
     episodes = evaluation_episode(trainer, eval_env, 1.0 if cfg.action_shift else 0.0)
+    seconds = dict(trainer.phase_seconds)
+    seconds["evaluation"] += time.perf_counter() - before_episode
     return [
         {
             "body_id": job.ids[m],
@@ -196,6 +200,9 @@ def _train_members(job: SegmentJob, members: list[int], progress) -> list[dict]:
             "curve": list(trainer.curves[k]),
             "stats": list(trainer.stats[k]),  # this segment's iterations
             "episode": episodes[k],
+            # the shard's phases, an equal share per member (they trained as one batch):
+            # where the time went, read by the pool's counters, never stored as a result
+            "seconds": {phase: value / K for phase, value in seconds.items()},
         }
         for k, m in enumerate(members)
     ]

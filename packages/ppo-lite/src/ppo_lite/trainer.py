@@ -18,6 +18,7 @@ from __future__ import annotations
 
 import io
 import math
+import time
 from collections.abc import Sequence
 from pathlib import Path
 
@@ -104,6 +105,9 @@ class PopulationTrainer:
         self.iteration = np.zeros(K, dtype=np.int64)  # index of each controller's next update
         self.episodes = np.zeros(K, dtype=np.int64)  # training episodes finished
         self.curves: list[list[tuple[int, float]]] = [[] for _ in range(K)]
+        # wall seconds this trainer has spent per phase (all K controllers together): where
+        # the time goes, never part of a result or of a controller's state
+        self.phase_seconds = {"rollout": 0.0, "update": 0.0, "evaluation": 0.0}
         # per controller: {"iteration": j, <STAT_NAMES>...} of every iteration this trainer ran
         self.stats: list[list[dict]] = [[] for _ in range(K)]
         self._obs = self._reset_envs()
@@ -164,7 +168,9 @@ class PopulationTrainer:
         """One PPO iteration of every controller: rollout, advantages, update, evaluation."""
         c = self.config
         lr = self._lr()
+        started = time.perf_counter()
         rollout = self._collect()
+        collected = time.perf_counter()
         with torch.no_grad():
             next_value = actor_critic(self.params, self._normalize(self._obs))[2]
         adv, ret = gae(rollout.rewards, rollout.values, rollout.dones, next_value, c.gamma,
@@ -177,11 +183,15 @@ class PopulationTrainer:
             row.update({name: float(stats[i, k]) for i, name in enumerate(STAT_NAMES)})
             self.stats[k].append(row)
         self.iteration += 1
+        updated = time.perf_counter()
+        self.phase_seconds["rollout"] += collected - started
+        self.phase_seconds["update"] += updated - collected
         due = (finished % c.eval_interval == 0) & (self.episodes > 1)
         if due.any():
             scores = self.evaluate()
             for k in np.flatnonzero(due):
                 self.curves[k].append((int(finished[k]), float(scores[k])))
+            self.phase_seconds["evaluation"] += time.perf_counter() - updated
 
     def _collect(self) -> Rollout:
         """``num_steps`` steps of every training env under the stochastic policy: the
