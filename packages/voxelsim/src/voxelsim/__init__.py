@@ -6,7 +6,14 @@ worlds at once with :class:`Simulator`.
 """
 
 from voxelsim import worldfile, worlds
-from voxelsim._build import WorldModel, WorldObject, build_world, full_connectivity, is_connected
+from voxelsim._build import (
+    WorldModel,
+    WorldObject,
+    build_world,
+    full_connectivity,
+    has_actuator,
+    is_connected,
+)
 from voxelsim._orientation import orientation
 from voxelsim._sim import Simulator
 
@@ -19,6 +26,7 @@ __all__ = [
     "__version__",
     "build_world",
     "full_connectivity",
+    "has_actuator",
     "is_connected",
     "orientation",
     "worldfile",

@@ -68,7 +68,7 @@ class WorldObject:
     @property
     def is_robot(self) -> bool:
         """An object with at least one actuator cell is a robot."""
-        return bool(np.isin(self.structure, (K.H_ACT, K.V_ACT)).any())
+        return has_actuator(self.structure)
 
 
 def validate_structure(structure: ArrayLike, what: str = "body") -> np.ndarray:
@@ -95,6 +95,11 @@ def validate_structure(structure: ArrayLike, what: str = "body") -> np.ndarray:
     if not (grid != K.EMPTY).any():
         raise ValueError(f"{what} is empty: it needs at least one non-empty cell")
     return grid
+
+
+def has_actuator(structure: ArrayLike) -> bool:
+    """Whether any cell is an actuator (material 3 or 4): what makes an object a robot."""
+    return bool(np.isin(np.asarray(structure), (K.H_ACT, K.V_ACT)).any())
 
 
 def full_connectivity(structure: np.ndarray) -> np.ndarray:

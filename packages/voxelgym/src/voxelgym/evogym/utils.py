@@ -9,10 +9,10 @@ from __future__ import annotations
 
 import random
 import time
-from collections import deque
 
 import numpy as np
 
+import voxelsim as vs
 from voxelsim import constants as K
 
 VOXEL_TYPES = {"EMPTY": K.EMPTY, "RIGID": K.RIGID, "SOFT": K.SOFT, "H_ACT": K.H_ACT,
@@ -93,43 +93,19 @@ def sample_robot(
 
 def is_connected(robot: np.ndarray) -> bool:
     """Whether the non-empty cells form one 4-connected piece (False for an empty grid)."""
-    grid = np.asarray(robot)
-    cells = [tuple(int(v) for v in c) for c in np.argwhere(grid != 0)]
-    if not cells:
-        return False
-    seen, todo = {cells[0]}, deque([cells[0]])
-    while todo:
-        r, c = todo.popleft()
-        for n in ((r - 1, c), (r + 1, c), (r, c - 1), (r, c + 1)):
-            inside = 0 <= n[0] < grid.shape[0] and 0 <= n[1] < grid.shape[1]
-            if inside and n not in seen and grid[n] != 0:
-                seen.add(n)
-                todo.append(n)
-    return len(seen) == len(cells)
+    return vs.is_connected(np.asarray(robot))
 
 
 def has_actuator(robot: np.ndarray) -> bool:
     """Whether any cell is an actuator (3 or 4)."""
-    return bool(np.isin(np.asarray(robot), (3, 4)).any())
+    return vs.has_actuator(robot)
 
 
 def get_full_connectivity(robot: np.ndarray) -> np.ndarray:
     """Every pair of 4-adjacent non-empty cells, ``(2, k)``, in EvoGym's order (row-major,
-    the right neighbour before the one below)."""
-    grid = np.asarray(robot)
-    h, w = grid.shape
-    out = []
-    for i in range(grid.size):
-        x, y = i % w, i // w
-        if grid[y][x] == 0:
-            continue
-        if x + 1 < w and grid[y][x + 1] != 0:
-            out.append([x + w * y, x + 1 + w * y])
-        if y + 1 < h and grid[y + 1][x] != 0:
-            out.append([x + w * y, x + w * (y + 1)])
-    if not out:
-        return np.empty((0, 2)).T
-    return np.array(out).T
+    the right neighbour before the one below: voxelsim's order)."""
+    pairs = vs.full_connectivity(np.asarray(robot))
+    return pairs.T if len(pairs) else np.empty((0, 2)).T
 
 
 def hashable(robot: np.ndarray) -> str:
