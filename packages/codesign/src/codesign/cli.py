@@ -627,53 +627,27 @@ def _pool(backend, workers, address):
     return make_pool(backend, workers, address)
 
 
-def _print_estimate(plan, workers, quiet, statuses=None) -> float:
+def _print_estimate(plan, workers, quiet) -> float:
     """The runs, their body-iterations and the core-hours they need on this machine."""
-    from codesign import study as studies
-    from codesign import throughput as tp
+    from codesign.estimate import plan_cost
     from codesign.study_progress import count, hours
 
-    cells = plan.cells()
-    modules = {c.config.task: c.config.task_module for c in cells}
-    tasks = sorted(modules)
-    per_task = {}
-    for task in tasks:
-        per_task[task] = tp.throughput(
-            task,
-            task_module=modules[task],
-            on_measure=lambda t: click.echo(
-                f"measuring this machine's training speed on {t} (the first time also compiles"
-                " the engine, about two minutes)...",
-                err=True,
-            ),
-        )
-    total_low = total_high = seconds = 0.0
-    lines = []
-    for cell in cells:
-        work = studies.run_work(cell.config, plan.reevaluate)
-        cost = per_task[cell.config.task].core_seconds(cell.config, work.high)
-        total_low += work.low
-        total_high += work.high
-        seconds += cost
-        amount = f"{work.high:,}" if work.exact else f"{work.low:,}-{work.high:,}"
-        lines.append(f"  {cell.name:<48} {amount:>22}  {cost / 3600:8.2f}")
+    cost = plan_cost(plan, on_measure=lambda t: click.echo(
+        f"measuring this machine's training speed on {t} (the first time also compiles the "
+        "engine, about two minutes)...", err=True))  # fmt: skip
     n = workers or os.cpu_count() or 1
     if not quiet:
         click.echo(f"{'run':<50} {'PPO body-iterations':>22}  core-hours")
-        click.echo("\n".join(lines))
-    measured = "; ".join(
-        f"{t} {per_task[t].iteration_seconds:.3f} s per PPO iteration and "
-        f"{per_task[t].evaluation_seconds:.3f} s per evaluation episode of one body on one core"
-        f" (measured {per_task[t].measured})"
-        for t in tasks
-    )
+        for run in cost.runs:
+            amount = f"{run.high:,}" if run.exact else f"{run.low:,}-{run.high:,}"
+            click.echo(f"  {run.name:<48} {amount:>22}  {run.core_seconds / 3600:8.2f}")
     click.echo(
-        f"{plan.name}: {len(cells)} runs, {total_low:,.0f}-{total_high:,.0f} PPO "
+        f"{cost.plan_name}: {len(cost.runs)} runs, {cost.low:,.0f}-{cost.high:,.0f} PPO "
         f"body-iterations (adaptive schedules between their bounds); at most "
-        f"{seconds / 3600:,.1f} core-hours, {hours(seconds / n)} on {count(n, 'worker')}. "
-        f"Speed here: {measured}."
+        f"{cost.core_seconds / 3600:,.1f} core-hours, {hours(cost.core_seconds / n)} on "
+        f"{count(n, 'worker')}. Speed here: {cost.speed_text()}."
     )
-    return seconds
+    return cost.core_seconds
 
 
 def _run_study(folder, pool, in_flight, segment_cache, quiet, log) -> None:
