@@ -14,6 +14,7 @@ from dataclasses import dataclass, fields
 from pathlib import Path
 from typing import Any
 
+from adacontrol.mi import MI_FITS
 from codesign.components import check_components
 from codesign.errors import ConfigError
 from codesign.schedules import MAX_BUDGET, canonical_schedule, parse_schedule
@@ -124,8 +125,8 @@ class RunConfig:
             (self.eval_interval >= 1, f"eval_interval must be >= 1, got {self.eval_interval}"),
             (self.checkpoint_every >= 1, "checkpoint_every must be >= 1"),
             (
-                self.mi_fit in ("exact", "gd"),
-                f"unknown mi_fit {self.mi_fit!r}; choose exact or gd",
+                self.mi_fit in MI_FITS,
+                f"unknown mi_fit {self.mi_fit!r}; choose {' or '.join(MI_FITS)}",
             ),
             (self.reevaluate_iterations >= 1, "reevaluate_iterations must be >= 1"),
             (
