@@ -7,6 +7,7 @@ import re
 import subprocess
 import sys
 import tomllib
+import types
 from pathlib import Path
 
 import pytest
@@ -21,8 +22,23 @@ def project(pkg_dir: Path) -> dict:
         return tomllib.load(f)["project"]
 
 
+def pyproject(pkg_dir: Path) -> dict:
+    with open(pkg_dir / "pyproject.toml", "rb") as f:
+        return tomllib.load(f)
+
+
 def import_name(pkg_dir: Path) -> str:
-    return project(pkg_dir)["name"].replace("-", "_")
+    """The module the wheel ships (``src/<name>``): the distribution's name with
+    underscores, or the alias a package provides (evogym-alias ships ``evogym``)."""
+    wheel = pyproject(pkg_dir).get("tool", {}).get("hatch", {}).get("build", {})
+    packages = wheel.get("targets", {}).get("wheel", {}).get("packages", [])
+    return Path(packages[0]).name if packages else project(pkg_dir)["name"].replace("-", "_")
+
+
+def default_install(pkg_dir: Path) -> bool:
+    """Whether the README's install puts the package in (``[tool.monorepo] default-install``:
+    false for evogym-alias, whose top-level ``evogym`` would overwrite a real EvoGym's)."""
+    return pyproject(pkg_dir).get("tool", {}).get("monorepo", {}).get("default-install", True)
 
 
 def test_there_are_packages():
@@ -58,8 +74,10 @@ def test_readme_python_examples_run(pkg_dir, tmp_path, monkeypatch):
     ]
     assert blocks, f"{pkg_dir.name}/README.md shows no python example"
     monkeypatch.chdir(tmp_path)
-    for code in blocks:
-        exec(compile(code, f"{pkg_dir.name}/README.md", "exec"), {"__name__": "__readme__"})
+    for code in blocks:  # each in a module of its own (dataclasses look their module up)
+        module = types.ModuleType("__readme__")
+        monkeypatch.setitem(sys.modules, "__readme__", module)
+        exec(compile(code, f"{pkg_dir.name}/README.md", "exec"), module.__dict__)
 
 
 def readme_commands() -> list[str]:
@@ -101,7 +119,8 @@ def test_readme_main_command_installs_every_package_and_runs_the_quick_preset():
         for line in (ROOT / "requirements.txt").read_text().splitlines()
         if line.strip() and not line.startswith("#")
     ]
-    assert sorted(listed) == sorted(f"./packages/{p.name}" for p in PACKAGE_DIRS)
+    assert sorted(listed) == sorted(f"./packages/{p.name}" for p in PACKAGE_DIRS
+                                    if default_install(p))  # fmt: skip
 
 
 def test_quick_preset_runs_through_the_installed_command(tmp_path):

@@ -146,7 +146,7 @@ def test_the_builtin_plans_have_the_paper_grid_shape():
     levels = sorted(int(c.config.schedule[6:]) for c in small if c.config.seed == 0
                     and c.config.schedule.startswith("fixed:"))  # fmt: skip
     assert levels == [c // scale for c in (200, 500, 1000, 2000, 3000)]
-    cfg = small[0].config
+    cfg = next(c.config for c in small if c.config.schedule == "adacontrol")  # L, U, I: its own
     assert (cfg.c_star, cfg.L, cfg.U, cfg.I) == (150.0, 25, 100, 5)
     assert cfg.c_star / cfg.L == 3000 / 500
     assert cfg.U / cfg.L == 2000 / 500

@@ -105,7 +105,7 @@ def test_the_pool_counts_where_the_workers_time_goes():
         time.sleep(0.6)  # the run "fits and decides": no shard queued or running
         result = pool.submit(job(2), priority=0).result(timeout=300)
         stats = pool.stats
-        assert set(result[0]["seconds"]) == {"rollout", "update", "evaluation"}
+        assert "seconds" not in result[0]  # counted, then taken off: not a result
         assert all(stats.phase_seconds[p] > 0 for p in ("rollout", "update", "evaluation"))
         assert sum(stats.phase_seconds.values()) <= stats.busy_seconds
         assert stats.idle_seconds >= 0.5

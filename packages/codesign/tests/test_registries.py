@@ -21,14 +21,21 @@ def _halving_argument(text: str, argument: str) -> int:
     return int(argument)
 
 
+@dataclasses.dataclass(frozen=True)
+class HalvingSettings:
+    """A test schedule's setting of its own: what C is divided by."""
+
+    divisor: int = schedules.setting(2, "--divisor", "halving: train C // divisor.")
+
+
 HALVING = schedules.ScheduleKind(
     name="halving",
     syntax="halving:<C>",
-    summary="every body trains C // 2 iterations (a test schedule)",
+    summary="every body trains C // divisor iterations (a test schedule)",
     parse=_halving_argument,
-    build=lambda cfg, value, common: ac.FixedSchedule(int(value) // 2, **common),
-    training_range=lambda cfg, value: (int(value) // 2, int(value) // 2),
-    settings=(schedules.Setting("fit_increment", "--fit-increment", "not used"),),
+    build=lambda cfg, value, common: ac.FixedSchedule(int(value) // cfg.divisor, **common),
+    training_range=lambda cfg, value: (int(value) // cfg.divisor,) * 2,
+    settings_type=HalvingSettings,
     qualifiers=lambda cfg: ["halved"],
 )
 MIRROR = searches.SearchKind(
@@ -48,8 +55,26 @@ def registered(monkeypatch):
 def test_a_registered_schedule_and_search_appear_in_the_cli(registered):
     text = CliRunner().invoke(main, ["run", "--help"], terminal_width=200).output
     assert "halving:<C>" in text
+    assert "--divisor" in text  # the schedule's own setting, from its dataclass
     assert "mirror" in text
     assert "Mirror: the GA under another name" in text
+
+
+def test_a_kind_s_own_setting_is_one_entry_everywhere(registered, tmp_path):
+    """The setting declared in the entry's dataclass: its default, a mapping key (TOML, plan,
+    stored config), validation through the kind's build, and a stored config read back."""
+    cfg = RunConfig.from_mapping({"schedule": "halving:1000"}).validate()
+    assert (cfg.divisor, cfg.training_range()) == (2, (500, 500))
+    cfg = RunConfig.from_mapping({"schedule": "halving:1000", "divisor": 4}).validate()
+    assert cfg.schedule_settings == HalvingSettings(divisor=4)
+    assert cfg.training_range() == (250, 250)
+    assert RunConfig.from_mapping(__import__("json").loads(cfg.to_json())) == cfg
+    with pytest.raises(ConfigError, match="setting divisor: expected int"):
+        RunConfig.from_mapping({"schedule": "halving:1000", "divisor": "four"})
+    # given before the schedule selects the kind (a plan's base), it applies once it does
+    early = RunConfig.from_mapping({"divisor": 5})
+    assert not hasattr(early, "divisor")
+    assert RunConfig.from_mapping({"schedule": "halving:1000"}, early).divisor == 5
 
 
 def test_validation_and_the_work_estimate_come_from_the_entries(registered):

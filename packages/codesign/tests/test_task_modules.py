@@ -119,7 +119,10 @@ def test_a_changed_definition_is_refused_on_resume_and_reevaluate(tmp_path):
     codesign(
         "run", "--task-module", str(module), *RUN, "--budget", "3", "--out", "run", cwd=tmp_path
     )
-    module.write_text(module_text().replace("- (3.0 if unstable", "- (2.0 if unstable"))
+    changed = module_text().replace("return after[1] - before[1], False",
+                                    "return 2 * (after[1] - before[1]), False")  # fmt: skip
+    assert changed != module_text()
+    module.write_text(changed)
     for verb in (["resume", "run"], ["reevaluate", "run", "--iterations", "4"]):
         done = codesign(*verb, cwd=tmp_path, check=False)
         assert done.returncode == 1, done.stderr

@@ -184,7 +184,7 @@ def _registry_options() -> list[click.Option]:
             if setting.field in seen:
                 continue
             seen.add(setting.field)
-            kind_type = type(getattr(defaults, setting.field))
+            kind_type = type(defaults.default_of(setting.field))
             options.append(
                 click.Option(
                     [setting.flag, setting.field],

@@ -10,7 +10,7 @@ import dataclasses
 import json
 import math
 import tomllib
-from dataclasses import dataclass, fields
+from dataclasses import dataclass, field, fields
 from pathlib import Path
 from typing import Any
 
@@ -21,7 +21,8 @@ from codesign.schedules import MAX_BUDGET, canonical_schedule, parse_schedule
 from codesign.schedules import training_range as _training_range
 from codesign.searches import SEARCHES, check_search_settings
 
-__all__ = ["PRESETS", "ConfigError", "RunConfig", "load_toml", "normalise_task", "preset"]
+__all__ = ["PRESETS", "ConfigError", "RunConfig", "load_toml", "normalise_task", "preset",
+           "setting_names"]  # fmt: skip
 
 
 @dataclass(frozen=True)
@@ -45,14 +46,6 @@ class RunConfig:
     """Bodies per generation."""
     seed: int = 0
     """Seed of the GA and (derived per body) of every controller."""
-    L: int = 500
-    """AdaControl: lower training budget (iterations) of every generation."""
-    U: int = 2000
-    """AdaControl: upper training budget."""
-    I: int = 100  # noqa: E741 (the paper's name)
-    """AdaControl: iterations added per pseudo step."""
-    r_thr: float = 1.1
-    """AdaControl: keep training while mean MI of survivors / of population exceeds this."""
     c_star: float = 3000.0
     """C* of the learning-curve model ``A tanh(alpha C / C*)``."""
     mi_rule: str = "paper"
@@ -72,12 +65,6 @@ class RunConfig:
     """``gd``: log(alpha) and A / max|return| start from N(0, init_scale^2)."""
     survivor_rule: str = "prefix"
     """``prefix`` (survivors' fitness read from their curve at the budget) or ``evogym``."""
-    fit_increment: int = 100
-    """FitControl: iterations per increment."""
-    fit_min: int = 500
-    """FitControl: budget every body trains to first."""
-    fit_max: int = 2000
-    """FitControl: largest budget."""
     eval_interval: int = 50
     """PPO: evaluate the controller every this many iterations (one learning-curve point)."""
     checkpoint_every: int = 100
@@ -93,17 +80,46 @@ class RunConfig:
     """A registered design search (:mod:`codesign.searches`): ``ga`` (EvoGym's GA,
     morph-evolve), ``morphvae`` (morph-vae) or ``laser`` (morph-laser: GA offspring from a
     chat model)."""
-    vae_tau: float = 1.5
-    """MorphVAE: inverse temperature of the fitness-weighted refit (0.7 in the second
-    published variant)."""
-    vae_explore: float = 0.0
-    """MorphVAE: share of exploration proposals, falling linearly over generations (0.5 in
-    the second published variant)."""
-    llm_url: str = ""
-    """LASeR: base URL of an OpenAI-compatible chat endpoint (e.g. http://localhost:8000/v1);
-    the API key is read from OPENAI_API_KEY and never stored."""
-    llm_model: str = ""
-    """LASeR: the chat model's name at that endpoint."""
+    schedule_settings: Any = None
+    """The schedule kind's own settings (its registry entry's dataclass: AdaControl's L, U, I
+    and r_thr, FitControl's three); None: that kind's defaults."""
+    search_settings: Any = None
+    """The search's own settings (MorphVAE's vae_tau and vae_explore, LASeR's llm_url and
+    llm_model); None: its defaults."""
+    unselected: dict[str, Any] = field(default_factory=dict, compare=False, repr=False)
+    """Settings given for kinds this run does not select (a plan's base L for its fixed
+    cells, a TOML file's fit_min before ``--schedule fitcontrol:...``): no part of the run,
+    not stored, applied when a later change selects their kind."""
+
+    def __post_init__(self) -> None:
+        for name, kind_type in (("schedule_settings", _schedule_type(self.schedule)),
+                                ("search_settings", _search_type(self.search))):  # fmt: skip
+            if not isinstance(getattr(self, name), kind_type):
+                object.__setattr__(self, name, kind_type())
+
+    def __getattr__(self, name: str) -> Any:
+        """A setting of the selected schedule or search, read as the run's own (``cfg.L``)."""
+        for holder in ("schedule_settings", "search_settings"):
+            settings = self.__dict__.get(holder)
+            if settings is not None and name in _field_names(type(settings)):
+                return getattr(settings, name)
+        raise AttributeError(
+            f"{name!r} is not a setting of this run (schedule {self.__dict__.get('schedule')}, "
+            f"search {self.__dict__.get('search')})"
+        )
+
+    def settings(self) -> dict[str, Any]:
+        """Every setting of this run by name, flat: the common ones, then its schedule's and
+        its search's own (what is stored, and what plans and the CLI name)."""
+        out = {f.name: getattr(self, f.name) for f in fields(self) if f.name not in _HOLDERS}
+        out.update(dataclasses.asdict(self.schedule_settings))
+        out.update(dataclasses.asdict(self.search_settings))
+        return out
+
+    def default_of(self, name: str) -> Any:
+        """The default of setting ``name`` (common, or any registered kind's own)."""
+        defaults = {f.name: f.default for f in fields(self) if f.name not in _HOLDERS}
+        return {**defaults, **_kind_defaults()}[name]
 
     def validate(self) -> RunConfig:
         """Raise :class:`ConfigError` naming the first bad setting; return self."""
@@ -171,23 +187,29 @@ class RunConfig:
         return _training_range(self)
 
     def to_json(self) -> str:
-        return json.dumps(dataclasses.asdict(self), sort_keys=True)
+        """The stored form: every setting of :meth:`settings`, flat."""
+        return json.dumps(self.settings(), sort_keys=True)
 
     @classmethod
     def from_mapping(cls, values: dict[str, Any], base: RunConfig | None = None) -> RunConfig:
-        """``base`` (default: the defaults) with ``values`` applied; unknown keys are errors."""
-        known = {f.name: f for f in fields(cls)}
-        unknown = sorted(set(values) - set(known))
+        """``base`` (default: the defaults) with ``values`` applied, by setting name (flat, as
+        stored and as plans and the CLI write them). A setting of a schedule or search the
+        run does not select has no effect and is left out (a plan's base may set L for its
+        fixed cells); a name no kind knows is an error."""
+        base = base or cls()
+        defaults = {**{f.name: f.default for f in fields(cls) if f.name not in _HOLDERS},
+                    **_kind_defaults()}  # fmt: skip
+        unknown = sorted(set(values) - set(defaults))
         if unknown:
             raise ConfigError(f"unknown setting(s): {', '.join(unknown)}")
         out = {}
         for name, value in values.items():
-            kind = type(getattr(base or cls(), name))
+            kind = type(defaults[name])
             try:
                 if kind is int and (isinstance(value, bool) or float(value) != int(value)):
                     raise TypeError
                 out[name] = kind(value)
-            except (TypeError, ValueError):
+            except (TypeError, ValueError, OverflowError):
                 raise ConfigError(
                     f"setting {name}: expected {kind.__name__}, got {value!r}"
                 ) from None
@@ -195,7 +217,77 @@ class RunConfig:
             out["schedule"] = canonical_schedule(out["schedule"])
         if "shape" in out:
             out["shape"] = "{}x{}".format(*parse_shape(out["shape"]))
-        return dataclasses.replace(base or cls(), **out)
+        common = {k: v for k, v in out.items() if k in _common_names()}
+        schedule = common.get("schedule", base.schedule)
+        search = common.get("search", base.search)
+        # every kind setting known so far: set aside earlier, the base's own, given now
+        known = {**base.unselected, **dataclasses.asdict(base.schedule_settings),
+                 **dataclasses.asdict(base.search_settings)}  # fmt: skip
+        known.update({k: v for k, v in out.items() if k not in common})
+        holders, selected = {}, set()
+        for holder, kind_type in (("schedule_settings", _schedule_type(schedule)),
+                                  ("search_settings", _search_type(search))):  # fmt: skip
+            names = _field_names(kind_type)
+            holders[holder] = kind_type(**{k: v for k, v in known.items() if k in names})
+            selected |= names
+        rest = {k: v for k, v in known.items() if k not in selected}
+        return dataclasses.replace(base, **common, **holders, unselected=rest)
+
+
+_HOLDERS = ("schedule_settings", "search_settings", "unselected")
+
+
+def _field_names(settings_type: type) -> frozenset[str]:
+    return frozenset(f.name for f in fields(settings_type))
+
+
+def _common_names() -> frozenset[str]:
+    return frozenset(f.name for f in fields(RunConfig) if f.name not in _HOLDERS)
+
+
+def _schedule_type(schedule: str) -> type:
+    """The settings dataclass of the schedule's kind (no settings for an unknown one: its
+    validation says what is wrong)."""
+    from codesign.schedules import SCHEDULES, NoSettings
+
+    entry = SCHEDULES.get(str(schedule).partition(":")[0])
+    return entry.settings_type if entry else NoSettings
+
+
+def _search_type(search: str) -> type:
+    from codesign.schedules import NoSettings
+
+    entry = SEARCHES.get(search)
+    return entry.settings_type if entry else NoSettings
+
+
+def _kind_defaults() -> dict[str, Any]:
+    """Every registered kind's own settings and their defaults."""
+    from codesign.schedules import SCHEDULES
+
+    out: dict[str, Any] = {}
+    for kind in [*SCHEDULES.values(), *SEARCHES.values()]:
+        out.update({f.name: f.default for f in fields(kind.settings_type)})
+    return out
+
+
+# The order settings had when they were all RunConfig's fields: a study's run names list the
+# settings that differ from its base in this order, so names stay what earlier versions wrote
+_NAME_ORDER = (
+    "task", "task_module", "schedule", "shape", "budget", "population", "seed", "L", "U", "I",
+    "r_thr", "c_star", "mi_rule", "mi_fit", "mi_gd_steps", "mi_gd_learning_rate",
+    "mi_gd_init_scale", "survivor_rule", "fit_increment", "fit_min", "fit_max",
+    "eval_interval", "checkpoint_every", "survival_start", "min_survivors",
+    "reevaluate_iterations", "search", "vae_tau", "vae_explore", "llm_url", "llm_model",
+)  # fmt: skip
+
+
+def setting_names() -> tuple[str, ...]:
+    """Every setting a run, a plan or the CLI may name (the common ones and every registered
+    kind's own), in the order run names list them."""
+    names = [*[f.name for f in fields(RunConfig) if f.name not in _HOLDERS], *_kind_defaults()]
+    known = [n for n in _NAME_ORDER if n in names]
+    return (*known, *[n for n in names if n not in known])
 
 
 MAX_SEED = 2**63 - 1  # SQLite's largest integer
@@ -205,15 +297,14 @@ MAX_COUNT = MAX_BUDGET  # bodies, iterations, steps: far beyond any study
 def check_domains(cfg: RunConfig) -> None:
     """Every number within the whole domain any part accepts: floats finite, the seed and
     every count non-negative and storable; one ConfigError naming the first that is not."""
-    for f in fields(cfg):
-        value = getattr(cfg, f.name)
+    for name, value in cfg.settings().items():
         if isinstance(value, float) and not math.isfinite(value):
-            raise ConfigError(f"setting {f.name} must be a finite number, got {value!r}")
-        if isinstance(value, int) and f.name != "seed" and not -MAX_COUNT <= value <= MAX_COUNT:
-            raise ConfigError(f"setting {f.name} is out of range: {value!r}")
+            raise ConfigError(f"setting {name} must be a finite number, got {value!r}")
+        if isinstance(value, int) and name != "seed" and not -MAX_COUNT <= value <= MAX_COUNT:
+            raise ConfigError(f"setting {name} is out of range: {value!r}")
     if not 0 <= cfg.seed <= MAX_SEED:
         raise ConfigError(f"seed must be between 0 and 2**63 - 1, got {cfg.seed}")
-    if cfg.llm_url:
+    if getattr(cfg.search_settings, "llm_url", ""):
         from urllib.parse import urlparse
 
         url = urlparse(cfg.llm_url)

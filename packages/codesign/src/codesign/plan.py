@@ -12,16 +12,15 @@ import dataclasses
 import itertools
 import math
 import tomllib
-from dataclasses import dataclass, field, fields
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-from codesign.config import ConfigError, RunConfig, normalise_task, preset
+from codesign.config import ConfigError, RunConfig, normalise_task, preset, setting_names
 
 PLAN_KEYS = ("base", "grid", "reevaluate", "study")
 REEVALUATE_KEYS = ("iterations", "top", "all")
 STUDY_KEYS = ("name",)
-RUN_FIELDS = tuple(f.name for f in fields(RunConfig))
 
 
 @dataclass(frozen=True)
@@ -94,15 +93,18 @@ def _value_text(value: Any, name: str = "") -> str:
 
 
 def cell_name(cfg: RunConfig, base: RunConfig) -> str:
-    """``<task>-<schedule>[-<field><value>...]-seed<seed>``: the fields that differ from the
-    base config (other than task, schedule, seed), in field order."""
+    """``<task>-<schedule>[-<setting><value>...]-seed<seed>``: the run's settings that differ
+    from the base config's (other than task, schedule, seed; a setting of a kind the base
+    does not select is compared with what the base was given for it, or its default), in
+    :func:`~codesign.config.setting_names` order."""
+    reference = {**base.unselected, **base.settings()}
+    own = cfg.settings()
     parts = [cfg.task, cfg.schedule.replace(":", "")]
-    for name in RUN_FIELDS:
-        if name in ("task", "schedule", "seed"):
+    for name in setting_names():
+        if name in ("task", "schedule", "seed") or name not in own:
             continue
-        value = getattr(cfg, name)
-        if value != getattr(base, name):
-            parts.append(f"{name}{_value_text(value, name)}")
+        if own[name] != reference.get(name, cfg.default_of(name)):
+            parts.append(f"{name}{_value_text(own[name], name)}")
     parts.append(f"seed{cfg.seed}")
     return "-".join(parts)
 
@@ -128,7 +130,7 @@ def from_mapping(
     if not isinstance(base, dict):
         raise ConfigError(f"{source}: [base] must be a table of settings")
     for key in base:
-        if key != "preset" and key not in RUN_FIELDS:
+        if key != "preset" and key not in setting_names():
             raise ConfigError(f"{source}: [base] has unknown setting {key!r}")
         _scalar(f"{source} [base]", key, base[key])
     grids_in = data.get("grid")
@@ -142,10 +144,10 @@ def from_mapping(
             raise ConfigError(f"{source}: grid {index} is empty; give at least one setting")
         out = {}
         for key, values in grid.items():
-            if key not in RUN_FIELDS:
+            if key not in setting_names():
                 raise ConfigError(
                     f"{source}: grid {index} varies {key!r}, which is not a run setting "
-                    f"(settings: {', '.join(RUN_FIELDS)})"
+                    f"(settings: {', '.join(setting_names())})"
                 )
             values = values if isinstance(values, list) else [values]
             if not values:
@@ -303,9 +305,9 @@ def _reduced() -> StudyPlan:
             "U": paper.U // scale,
             "I": paper.I // scale,
             "c_star": paper.c_star / scale,
-            "fit_increment": paper.fit_increment // scale,
-            "fit_min": paper.fit_min // scale,
-            "fit_max": paper.fit_max // scale,
+            "fit_increment": paper.default_of("fit_increment") // scale,
+            "fit_min": paper.default_of("fit_min") // scale,
+            "fit_max": paper.default_of("fit_max") // scale,
             "eval_interval": 5,
             "checkpoint_every": 10,
             "reevaluate_iterations": paper.reevaluate_iterations // scale,
@@ -343,7 +345,7 @@ PAPER_SCALE_BUDGET = 100
 def _paper_scale() -> StudyPlan:
     grids: list[dict[str, tuple]] = []
     for task in PAPER_TASKS:
-        grids.append({"task": (task,), "schedule": ("adacontrol", f"fixed:{RunConfig.L}"),
+        grids.append({"task": (task,), "schedule": ("adacontrol", f"fixed:{RunConfig().L}"),
                       "seed": (0,)})  # fmt: skip
         grids.append({"task": (task,), "schedule": ("adacontrol",), "mi_fit": ("gd",),
                       "seed": (0,)})  # fmt: skip

@@ -29,7 +29,7 @@ from dataclasses import dataclass, field
 from multiprocessing.connection import Connection, wait
 
 from codesign.errors import WorkerError
-from codesign.training import SegmentJob, run_segment
+from codesign.training import SegmentJob, run_segment, split_timing
 from codesign.workers import (
     ONE_THREAD,
     Executor,
@@ -173,9 +173,9 @@ class ShardPool:
         self.stats.shards += 1
         self.stats.busy_seconds += seconds
         self.stats.body_iterations += item.job.iterations * len(item.job.ids)
-        for member in result:
-            for phase, value in member.get("seconds", {}).items():
-                self.stats.phase_seconds[phase] = self.stats.phase_seconds.get(phase, 0.0) + value
+        result, phases = split_timing(result)
+        for phase, value in phases.items():
+            self.stats.phase_seconds[phase] = self.stats.phase_seconds.get(phase, 0.0) + value
         item.future.set_result(result)
 
     def _retry_or_fail(self, item: _Queued, why: str) -> None:

@@ -26,12 +26,51 @@ class Setting:
     """A run setting that belongs to one schedule or search, and its CLI option."""
 
     field: str
-    """The :class:`~codesign.config.RunConfig` field it sets."""
+    """Its name: the field of the kind's settings dataclass, the TOML key and the plan key."""
     flag: str
     """The option of ``codesign run`` (``--L``)."""
     help: str
     choices: tuple[str, ...] = ()
     """The values it may take, when they are a fixed list."""
+
+
+def setting(default: Any, flag: str, help: str, choices: tuple[str, ...] = ()) -> Any:
+    """A field of a kind's settings dataclass: its default, its CLI option, its help."""
+    return field(default=default, metadata={"flag": flag, "help": help, "choices": choices})
+
+
+def settings_of(settings_type: type) -> tuple[Setting, ...]:
+    """The :class:`Setting` of every field of a kind's settings dataclass."""
+    return tuple(Setting(f.name, f.metadata["flag"], f.metadata["help"],
+                         f.metadata.get("choices", ()))
+                 for f in dataclasses.fields(settings_type))  # fmt: skip
+
+
+@dataclass(frozen=True)
+class NoSettings:
+    """The settings of a kind that has none of its own."""
+
+
+@dataclass(frozen=True)
+class AdaControlSettings:
+    """AdaControl's own settings; the defaults are the paper's."""
+
+    L: int = setting(500, "--L", "AdaControl: lower training budget (iterations) of every "
+                     "generation.")  # fmt: skip
+    U: int = setting(2000, "--U", "AdaControl: upper training budget.")
+    I: int = setting(100, "--I", "AdaControl: iterations added per pseudo step.")  # noqa: E741
+    r_thr: float = setting(1.1, "--r-thr", "AdaControl: keep training while the survivors' "
+                           "mean MI over the population's exceeds this.")  # fmt: skip
+
+
+@dataclass(frozen=True)
+class FitControlSettings:
+    """FitControl's own settings (Le Goff et al. 2024, at the paper's budgets)."""
+
+    fit_increment: int = setting(100, "--fit-increment", "FitControl: iterations per "
+                                 "increment.")  # fmt: skip
+    fit_min: int = setting(500, "--fit-min", "FitControl: budget every body trains to first.")
+    fit_max: int = setting(2000, "--fit-max", "FitControl: largest budget.")
 
 
 @dataclass(frozen=True)
@@ -49,12 +88,17 @@ class ScheduleKind:
     """``(run settings, value, common keyword arguments) -> adacontrol schedule``."""
     training_range: Callable[[Settings, float | None], tuple[int, int]]
     """The least and most iterations a body is trained to (the work estimate's bounds)."""
-    settings: tuple[Setting, ...] = ()
+    settings_type: type = NoSettings
+    """Its own settings: a frozen dataclass of :func:`setting` fields (defaults, options)."""
     qualifiers: Callable[[Settings], list[str]] = field(default=lambda cfg: [])
     """Words added to the schedule in report labels when its settings are not the defaults
     (``adacontrol mi=robust r_thr=1.04``); the estimator's ``fit=gd`` is added for all."""
     renames: Mapping[str, str] = field(default_factory=dict)
     """adacontrol's parameter names -> the run settings they come from (for error lines)."""
+
+    @property
+    def settings(self) -> tuple[Setting, ...]:
+        return settings_of(self.settings_type)
 
     @property
     def setting_fields(self) -> tuple[str, ...]:
@@ -116,7 +160,7 @@ def canonical_schedule(text: str) -> str:
 
 
 def _default(cfg: Settings, name: str) -> Any:
-    return {f.name: f.default for f in dataclasses.fields(cfg)}[name]
+    return cfg.default_of(name)
 
 
 def common_arguments(cfg: Settings) -> dict:
@@ -216,12 +260,7 @@ register_schedule(
         parse=_no_argument,
         build=_adacontrol,
         training_range=lambda cfg, value: (cfg.L, cfg.U),
-        settings=(
-            Setting("L", "--L", "AdaControl: lower training budget."),
-            Setting("U", "--U", "AdaControl: upper training budget."),
-            Setting("I", "--I", "AdaControl: iterations per pseudo step."),
-            Setting("r_thr", "--r-thr", "AdaControl: MI-ratio threshold."),
-        ),
+        settings_type=AdaControlSettings,
         qualifiers=_adacontrol_words,
     )
 )
@@ -244,11 +283,7 @@ register_schedule(
         parse=_delta_argument,
         build=_fitcontrol,
         training_range=lambda cfg, value: (cfg.fit_min, cfg.fit_max),
-        settings=(
-            Setting("fit_increment", "--fit-increment", "FitControl: iterations per increment."),
-            Setting("fit_min", "--fit-min", "FitControl: first budget."),
-            Setting("fit_max", "--fit-max", "FitControl: largest budget."),
-        ),
+        settings_type=FitControlSettings,
         renames={
             "increment": "fit_increment",
             "min_budget": "fit_min",

@@ -15,7 +15,7 @@ from dataclasses import dataclass, field
 from typing import Any
 
 from codesign.errors import ConfigError
-from codesign.schedules import Setting, Settings
+from codesign.schedules import NoSettings, Setting, Settings, setting, settings_of
 
 
 def _nothing(cfg: Settings) -> None:
@@ -37,11 +37,38 @@ class SearchKind:
     """Builds the package's own config from the settings (its ValueError names the field)."""
     preflight: Callable[[Settings], None] = _nothing
     """Runs before a run starts or resumes; a ConfigError stops it with one line."""
-    settings: tuple[Setting, ...] = ()
+    settings_type: type = NoSettings
+    """Its own settings: a frozen dataclass of :func:`~codesign.schedules.setting` fields."""
     renames: Mapping[str, str] = field(default_factory=dict)
     """The package's parameter names -> the run settings they come from (for error lines)."""
     in_label: bool = True
     """Whether reports name the search before the schedule (all but the default GA)."""
+
+    @property
+    def settings(self) -> tuple[Setting, ...]:
+        return settings_of(self.settings_type)
+
+
+@dataclass(frozen=True)
+class MorphVAESettings:
+    """MorphVAE's own settings."""
+
+    vae_tau: float = setting(1.5, "--vae-tau", "MorphVAE: inverse temperature of the "
+                             "fitness-weighted refit (0.7 in the second published "
+                             "variant).")  # fmt: skip
+    vae_explore: float = setting(0.0, "--vae-explore", "MorphVAE: share of exploration "
+                                 "proposals, falling linearly over generations (0.5 in the "
+                                 "second published variant).")  # fmt: skip
+
+
+@dataclass(frozen=True)
+class LaserSettings:
+    """LASeR's own settings; the API key is read from OPENAI_API_KEY and never stored."""
+
+    llm_url: str = setting("", "--llm-url", "LASeR: base URL of an OpenAI-compatible chat "
+                           "endpoint, e.g. http://localhost:8000/v1.")  # fmt: skip
+    llm_model: str = setting("", "--llm-model", "LASeR: the chat model's name at that "
+                             "endpoint (API key from OPENAI_API_KEY).")  # fmt: skip
 
 
 SEARCHES: dict[str, SearchKind] = {}
@@ -60,10 +87,10 @@ def check_search_settings(given, search: str) -> None:
     for kind in SEARCHES.values():
         if kind.name == search:
             continue
-        for setting in kind.settings:
-            if setting.field in given and setting.field not in own:
+        for entry in kind.settings:
+            if entry.field in given and entry.field not in own:
                 raise ConfigError(
-                    f"{setting.flag} ({setting.field}) is a setting of search {kind.name} "
+                    f"{entry.flag} ({entry.field}) is a setting of search {kind.name} "
                     f"({kind.title}); this run's search is {search} (set search = "
                     f"{kind.name}, or drop it)"
                 )
@@ -191,10 +218,7 @@ register_search(
         summary="a VAE over bodies refitted to the fittest (morph-vae)",
         build=_morphvae,
         check=vae_config,
-        settings=(
-            Setting("vae_tau", "--vae-tau", "MorphVAE: refit temperature tau."),
-            Setting("vae_explore", "--vae-explore", "MorphVAE: share of exploration proposals."),
-        ),
+        settings_type=MorphVAESettings,
         renames=VAE_SETTINGS,
     )
 )
@@ -206,15 +230,6 @@ register_search(
         build=_laser,
         check=_laser_check,
         preflight=_laser_preflight,
-        settings=(
-            Setting(
-                "llm_url",
-                "--llm-url",
-                "LASeR: OpenAI-compatible base URL, e.g. http://host:8000/v1.",
-            ),
-            Setting(
-                "llm_model", "--llm-model", "LASeR: model name (API key from OPENAI_API_KEY)."
-            ),
-        ),
+        settings_type=LaserSettings,
     )
 )

@@ -115,6 +115,19 @@ def task_envs(
     )
 
 
+def split_timing(results: list[dict]) -> tuple[list[dict], dict[str, float]]:
+    """A shard's member results without their ``seconds`` (where the time went, which is not
+    a result: executors and pools take it off before anyone stores, caches or compares), and
+    those seconds summed over the members."""
+    total: dict[str, float] = {}
+    clean = []
+    for member in results:
+        for phase, value in member.get("seconds", {}).items():
+            total[phase] = total.get(phase, 0.0) + value
+        clean.append({k: v for k, v in member.items() if k != "seconds"})
+    return clean, total
+
+
 def run_segment(job: SegmentJob, progress: Callable[[int], None] | None = None) -> list[dict]:
     """Train one segment; ``progress(iterations_done)`` after every PPO iteration. It trains
     on one numba and one torch thread wherever it runs, as in a worker, so its results never

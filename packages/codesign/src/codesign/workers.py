@@ -19,7 +19,7 @@ from multiprocessing.connection import Connection
 from typing import Protocol
 
 from codesign.errors import WorkerError
-from codesign.training import SegmentJob, run_segment
+from codesign.training import SegmentJob, run_segment, split_timing
 
 Progress = Callable[[int, int], None]  # (job index, iterations done)
 
@@ -119,9 +119,10 @@ class LocalExecutor:
     def run(self, jobs: Sequence[SegmentJob], progress: Progress | None = None) -> list:
         try:
             return [
-                run_segment(job, None if progress is None else lambda n, i=i: progress(i, n))
+                split_timing(run_segment(
+                    job, None if progress is None else lambda n, i=i: progress(i, n)))[0]
                 for i, job in enumerate(jobs)
-            ]
+            ]  # fmt: skip
         except Exception as exc:  # same report as a worker process gives
             raise WorkerError(
                 f"training failed: {type(exc).__name__}: {exc}", traceback.format_exc()

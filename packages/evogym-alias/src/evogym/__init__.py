@@ -17,6 +17,7 @@ import sys
 from voxelgym.evogym import *  # noqa: F403
 from voxelgym.evogym import __all__
 
+__version__ = "0.1.0"  # this alias package's, not EvoGym's
 TARGET = "voxelgym.evogym"
 
 
