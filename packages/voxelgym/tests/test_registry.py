@@ -222,3 +222,21 @@ def test_every_compiled_row_reads_real_slots_and_only_its_own_fields(task_id):
     for m, (code, slot) in zip(task.measures, programs.mops[0], strict=False):
         assert code == m.code
         assert 0 <= slot < n_slots
+
+
+def test_outcomes_read_measurements_by_name_and_each_is_measured_once():
+    """``after["package.x"]`` is the label of the task's own declaration (the suite reads no
+    hand-kept index); positions still work (a user's ``after[1]``); a name the task does not
+    measure, or a value measured twice, is one clear error."""
+    task = ts.task("Carrier-v0")
+    assert task.measure_labels() == ("robot.x", "robot.y", "package.x", "package.y")
+    env = gym.make("voxelgym/Carrier-v0", body=np.full((3, 3), 3)).unwrapped
+    env.reset(seed=0)
+    now = env.runtime.measures()
+    assert now["package.y"] == now[3] == env.runtime.com("package")[1]
+    with pytest.raises(KeyError, match="no measurement 'box.x'; this task measures robot.x"):
+        _ = now["box.x"]
+    twice = dataclasses.replace(task, id="Twice-v0", measures=(ts.Com(), ts.Com()))
+    with pytest.raises(ValueError, match="measures robot.x, robot.y twice"):
+        voxelgym.add_task(twice)
+    assert "Twice-v0" not in ts.TASKS

@@ -196,6 +196,7 @@ class EnvTask:
         self.meas_dim = int(programs.meas_dims[world])
         self.episode = None
         self._outcome_takes_unstable = _takes_unstable(spec.outcome)
+        self._labels = {label: k for k, label in enumerate(spec.measure_labels())}
         self.com_at: dict[str, int] = {}  # object name -> its COM's offset in the measurements
         k = 0
         for m in spec.measures:
@@ -217,9 +218,10 @@ class EnvTask:
             vals = self.spec.values(self.episode)
             self.programs.values[self.world, : len(vals)] = vals
 
-    def measures(self) -> list[float]:
-        """This env's measurements at the last kernel run, as plain floats."""
-        return self.programs.meas[self.world, : self.meas_dim].tolist()
+    def measures(self) -> ts.Readings:
+        """This env's measurements at the last kernel run, as plain floats read by name."""
+        return ts.Readings(self.programs.meas[self.world, : self.meas_dim].tolist(),
+                           self._labels)  # fmt: skip
 
     def outcome(self, before: list[float], after: list[float], unstable: bool):
         """Reward and termination of a step from the measurements before and after it: the

@@ -244,34 +244,46 @@ M_COM, M_ORIENT, M_HULL, M_SPAN_X, M_SPAN_Y = range(5)
 
 @dataclass(frozen=True)
 class Com:
-    """Measurement: the object's centre of mass, two values (x, y)."""
+    """Measurement: the object's centre of mass, two values: ``<name>.x``, ``<name>.y``."""
 
     name: str = "robot"
     code: ClassVar[int] = M_COM
     size: ClassVar[int] = 2
 
+    def labels(self) -> tuple[str, ...]:
+        """The names an outcome reads its values by (``after["robot.x"]``)."""
+        return (f"{self.name}.x", f"{self.name}.y")
+
 
 @dataclass(frozen=True)
 class Heading:
-    """Measurement: the object's orientation (physics §6), one value."""
+    """Measurement: the object's orientation (physics §6): ``<name>.heading``."""
 
     name: str = "robot"
     code: ClassVar[int] = M_ORIENT
     size: ClassVar[int] = 1
 
+    def labels(self) -> tuple[str, ...]:
+        return (f"{self.name}.heading",)
+
 
 @dataclass(frozen=True)
 class HullArea:
-    """Measurement: the area of the convex hull of the object's points, as EvoGym finds it."""
+    """Measurement: the area of the convex hull of the object's points, as EvoGym finds it:
+    ``<name>.hull_area``."""
 
     name: str = "robot"
     code: ClassVar[int] = M_HULL
     size: ClassVar[int] = 1
 
+    def labels(self) -> tuple[str, ...]:
+        return (f"{self.name}.hull_area",)
+
 
 @dataclass(frozen=True)
 class Span:
-    """Measurement: the extent of the object's points along ``axis`` (0 = x, 1 = y)."""
+    """Measurement: the extent of the object's points along ``axis`` (0 = x, 1 = y):
+    ``<name>.span_x`` or ``<name>.span_y``."""
 
     axis: int
     name: str = "robot"
@@ -280,6 +292,26 @@ class Span:
     @property
     def code(self) -> int:
         return M_SPAN_X if self.axis == 0 else M_SPAN_Y
+
+    def labels(self) -> tuple[str, ...]:
+        return (f"{self.name}.span_{'xy'[self.axis]}",)
+
+
+class Readings(list):
+    """A step's measurement values, read by name (``after["robot.x"]``, the labels of the
+    task's measures) or by position (in :attr:`Task.measures` order)."""
+
+    def __init__(self, values: Sequence[float], index: Mapping[str, int]) -> None:
+        super().__init__(values)
+        self.index = index
+
+    def __getitem__(self, key):
+        if isinstance(key, str):
+            if key not in self.index:
+                raise KeyError(f"no measurement {key!r}; this task measures "
+                               f"{', '.join(self.index)}")  # fmt: skip
+            key = self.index[key]
+        return super().__getitem__(key)
 
 
 Measure = Com | Heading | HullArea | Span
@@ -369,6 +401,10 @@ class Task:
                 names.append(n)
         return tuple(names)
 
+    def measure_labels(self) -> tuple[str, ...]:
+        """Every measured value's name, in order (what outcomes read them by)."""
+        return tuple(label for m in self.measures for label in m.labels())
+
     def head_size(self) -> int:
         """Observation entries that do not depend on the robot's point count."""
         return sum(p.size({}) for p in self.observation if not isinstance(p, Relative))
@@ -419,6 +455,11 @@ def register_task(task: Task) -> Task:
     hooks the env modules add, its env class, ``voxelgym/<id>`` with gymnasium and (while
     ``voxelgym.evogym`` is imported) EvoGym's plain id. Registering an equal definition again
     (a module imported twice) is a no-op; another task under a known id is an error."""
+    labels = task.measure_labels()
+    twice = sorted({label for label in labels if labels.count(label) > 1})
+    if twice:
+        raise ValueError(f"task {task.id!r} measures {', '.join(twice)} twice; measure each "
+                         "value once")  # fmt: skip
     known = TASKS.get(task.id)
     if known is not None:
         if fingerprint(known) == fingerprint(task):

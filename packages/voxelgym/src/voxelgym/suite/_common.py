@@ -8,10 +8,6 @@ from voxelsim.constants import CELL
 
 VOXEL = CELL  # EvoGym's VOXEL_SIZE: goals are written as cells * VOXEL, as EvoGym writes them
 
-# Measurement layout every task starts with: Com("robot") -> before[0], before[1]; the
-# tasks that measure the robot's Heading next read it at HEADING
-RX, RY, HEADING = 0, 1, 2
-
 
 def upright(heading: float, margin: float = 0.0) -> bool:
     """False inside EvoGym's fallen-over window ``(pi/2 - margin, 3 pi/2 + margin)``."""
@@ -23,9 +19,9 @@ def walk_to(goal_x: float, bonus: float = 1.0):
     its COM x passes ``goal_x`` (EvoGym's walking tasks)."""
 
     def outcome(before, after, episode):
-        reward = after[RX] - before[RX]
+        reward = after["robot.x"] - before["robot.x"]
         terminated = False
-        if after[RX] > goal_x:
+        if after["robot.x"] > goal_x:
             terminated = True
             reward += bonus
         return reward, terminated

@@ -1,6 +1,6 @@
 """Balancing (EvoGym ``envs/balance.py``): Balancer-v0 and -v1."""
 
-from voxelgym.suite._common import RX, RY, VOXEL
+from voxelgym.suite._common import VOXEL
 from voxelgym.taskspec import Com, Orientation, Relative, Task, register_task
 
 
@@ -8,8 +8,8 @@ def balance_at(x_goal: float, y_goal: float):
     """Reward moving the COM towards ``(x_goal, y_goal)`` (EvoGym's ``get_reward``)."""
 
     def outcome(before, after, episode):
-        reward = abs(x_goal - before[RX]) - abs(x_goal - after[RX])
-        reward += abs(y_goal - before[RY]) - abs(y_goal - after[RY])
+        reward = abs(x_goal - before["robot.x"]) - abs(x_goal - after["robot.x"])
+        reward += abs(y_goal - before["robot.y"]) - abs(y_goal - after["robot.y"])
         return reward, False
 
     return outcome

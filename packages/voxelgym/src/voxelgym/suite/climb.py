@@ -1,6 +1,6 @@
 """Climbing (EvoGym ``envs/climb.py``): Climber-v0, -v1 and -v2."""
 
-from voxelgym.suite._common import RX, RY, VOXEL
+from voxelgym.suite._common import VOXEL
 from voxelgym.taskspec import (
     CeilingSight,
     Com,
@@ -16,9 +16,9 @@ def climb_to(goal_y: float):
     """Reward the rise of the COM; a bonus of 1 and the end once it passes ``goal_y``."""
 
     def outcome(before, after, episode):
-        reward = after[RY] - before[RY]
+        reward = after["robot.y"] - before["robot.y"]
         terminated = False
-        if after[RY] > goal_y:
+        if after["robot.y"] > goal_y:
             terminated = True
             reward += 1.0
         return reward, terminated
@@ -28,7 +28,7 @@ def climb_to(goal_y: float):
 
 def climb_pipe(before, after, episode):
     """Climber-v2: the rise of the COM plus a fifth of its motion to the right."""
-    reward = (after[RY] - before[RY]) + (after[RX] - before[RX]) * 0.2
+    reward = (after["robot.y"] - before["robot.y"]) + (after["robot.x"] - before["robot.x"]) * 0.2
     return reward, False
 
 

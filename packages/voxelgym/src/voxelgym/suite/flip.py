@@ -2,7 +2,7 @@
 
 import math
 
-from voxelgym.suite._common import HEADING, RX, VOXEL
+from voxelgym.suite._common import VOXEL
 from voxelgym.taskspec import Com, Heading, Orientation, Relative, Task, register_task
 
 
@@ -16,7 +16,7 @@ class Flips:
 def flipper(before, after, flips):
     """The change of the unwrapped orientation: a wrap from near 2 pi to near 0 (or back)
     counts a whole turn, as EvoGym counts ``num_flips``."""
-    ort_1, ort_2 = before[HEADING], after[HEADING]
+    ort_1, ort_2 = before["robot.heading"], after["robot.heading"]
     flattened_1 = flips.count * 2 * math.pi + ort_1
     if ort_1 < math.pi / 3 and ort_2 > 5 * math.pi / 3:
         flips.count -= 1
@@ -24,7 +24,7 @@ def flipper(before, after, flips):
         flips.count += 1
     flattened_2 = flips.count * 2 * math.pi + ort_2
     reward = flattened_2 - flattened_1
-    return reward, after[RX] < 1 * VOXEL
+    return reward, after["robot.x"] < 1 * VOXEL
 
 
 register_task(

@@ -1,12 +1,12 @@
 """Jumping in place (EvoGym ``envs/jump.py``): Jumper."""
 
-from voxelgym.suite._common import RX, RY
 from voxelgym.taskspec import Com, FloorSight, Relative, Task, Velocity, register_task
 
 
 def jumper(before, after, episode):
     """10 x the rise of the COM minus 5 x its sideways drift (either way)."""
-    reward = (after[RY] - before[RY]) * 10 - abs(after[RX] - before[RX]) * 5
+    rise, drift = after["robot.y"] - before["robot.y"], after["robot.x"] - before["robot.x"]
+    reward = rise * 10 - abs(drift) * 5
     return reward, False
 
 

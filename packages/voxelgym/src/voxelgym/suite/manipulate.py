@@ -1,7 +1,7 @@
 """Moving objects (EvoGym ``envs/manipulate.py``): carrying, pushing, throwing, lifting,
 toppling and sliding a beam, catching."""
 
-from voxelgym.suite._common import RX, RY, VOXEL
+from voxelgym.suite._common import VOXEL
 from voxelgym.taskspec import (
     Com,
     Offset,
@@ -13,8 +13,6 @@ from voxelgym.taskspec import (
     register_task,
 )
 
-# measurements: Com(robot) -> 0, 1; Com(object) -> 2, 3
-OX, OY = 2, 3
 PACKAGE_VIEW = (Velocity(), Offset("package"), Velocity("package"))  # EvoGym's PackageBase
 PACKAGE_OBSERVATION = (*PACKAGE_VIEW, Relative())
 
@@ -25,12 +23,12 @@ def carry(thresh_y: float, goal_x: float | None):
     costs); a bonus of 1 and the end once the robot passes ``goal_x``."""
 
     def outcome(before, after, episode):
-        reward = (after[OX] - before[OX]) * 0.5
-        reward += (after[RX] - before[RX]) * 0.5
-        if after[OY] < thresh_y:
-            reward += 10 * (after[OY] - before[OY])
+        reward = (after["package.x"] - before["package.x"]) * 0.5
+        reward += (after["robot.x"] - before["robot.x"]) * 0.5
+        if after["package.y"] < thresh_y:
+            reward += 10 * (after["package.y"] - before["package.y"])
         terminated = False
-        if goal_x is not None and after[RX] > goal_x:
+        if goal_x is not None and after["robot.x"] > goal_x:
             terminated = True
             reward += 1.0
         return reward, terminated
@@ -43,12 +41,12 @@ def carry_to_table(before, after, episode):
     x = 4.85) is overwritten by the second before use, so only the robot's approach to
     x = 4.0 pays; the drop penalty applies below y = 0.6, or 0.4 once the package is past
     x = 2.0."""
-    reward = abs(40 * VOXEL - before[RX]) - abs(40 * VOXEL - after[RX])
+    reward = abs(40 * VOXEL - before["robot.x"]) - abs(40 * VOXEL - after["robot.x"])
     thresh = 6.0 * VOXEL
-    if after[OX] > 20 * VOXEL:
+    if after["package.x"] > 20 * VOXEL:
         thresh = 4.0 * VOXEL
-    if after[OY] < thresh:
-        reward += 10 * (after[OY] - before[OY])
+    if after["package.y"] < thresh:
+        reward += 10 * (after["package.y"] - before["package.y"])
     return reward, False
 
 
@@ -58,13 +56,14 @@ def push(goal_x: float):
     once it is below y = 0 (fallen off); a bonus of 1 and the end past ``goal_x``."""
 
     def outcome(before, after, episode):
-        reward = (after[OX] - before[OX]) * 0.75
-        reward += (after[RX] - before[RX]) * 0.5
-        reward += abs(before[RX] - before[OX]) - abs(after[RX] - after[OX])
-        if after[OY] < 0.0 * VOXEL:
-            reward += 10 * (after[OY] - before[OY])
+        reward = (after["package.x"] - before["package.x"]) * 0.75
+        reward += (after["robot.x"] - before["robot.x"]) * 0.5
+        reward += (abs(before["robot.x"] - before["package.x"])
+                   - abs(after["robot.x"] - after["package.x"]))  # fmt: skip
+        if after["package.y"] < 0.0 * VOXEL:
+            reward += 10 * (after["package.y"] - before["package.y"])
         terminated = False
-        if after[RX] > goal_x:
+        if after["robot.x"] > goal_x:
             terminated = True
             reward += 1.0
         return reward, terminated
@@ -75,22 +74,22 @@ def push(goal_x: float):
 def throw(before, after, episode):
     """ThrowSmallRect: the package's displacement to the right, plus a quarter of the
     robot's displacement to the left (sign flipped while the robot is left of x = 0)."""
-    motion_penalty = (before[RX] - after[RX]) * 0.25
-    if after[RX] < 0:
+    motion_penalty = (before["robot.x"] - after["robot.x"]) * 0.25
+    if after["robot.x"] < 0:
         motion_penalty *= -1
-    reward = after[OX] - before[OX] + motion_penalty
+    reward = after["package.x"] - before["package.x"] + motion_penalty
     return reward, False
 
 
 def lift(before, after, episode):
     """LiftSmallRect: 10 x the package's rise, 10 x its approach to x = 0.55, and 20 x the
     robot's change in height while the robot is below y = 0.3."""
-    reward = (after[OY] - before[OY]) * 10
+    reward = (after["package.y"] - before["package.y"]) * 10
     goal = 5.5 * VOXEL
-    reward += (abs(goal - before[OX]) - abs(goal - after[OX])) * 10
+    reward += (abs(goal - before["package.x"]) - abs(goal - after["package.x"])) * 10
     thresh = 3
-    if after[RY] < thresh * VOXEL:
-        reward += 20 * (after[RY] - before[RY])
+    if after["robot.y"] < thresh * VOXEL:
+        reward += 20 * (after["robot.y"] - before["robot.y"])
     return reward, False
 
 
@@ -98,11 +97,11 @@ def topple(before, after, episode):
     """ToppleBeam: the robot's approach to the beam in x, the beam's motion in x (1 x) and in
     y (3 x, either way), and 10 x its fall; a bonus of 1 and the end once the beam's COM is
     left of x = 0.2."""
-    reward = abs(before[OX] - before[RX]) - abs(after[OX] - after[RX])
-    reward += abs(after[OX] - before[OX]) * 1.0
-    reward += abs(after[OY] - before[OY]) * 3.0
-    reward += (before[OY] - after[OY]) * 10
-    complete = after[OX] < 2 * VOXEL
+    reward = abs(before["beam.x"] - before["robot.x"]) - abs(after["beam.x"] - after["robot.x"])
+    reward += abs(after["beam.x"] - before["beam.x"]) * 1.0
+    reward += abs(after["beam.y"] - before["beam.y"]) * 3.0
+    reward += (before["beam.y"] - after["beam.y"]) * 10
+    complete = after["beam.x"] < 2 * VOXEL
     if complete:
         reward += 1.0
     return reward, complete
@@ -111,9 +110,9 @@ def topple(before, after, episode):
 def slide(before, after, episode):
     """SlideBeam: the robot's approach to the beam in x and the beam's displacement in x; a
     bonus of 1 and the end once the beam's COM is left of x = 0.2."""
-    reward = abs(before[OX] - before[RX]) - abs(after[OX] - after[RX])
-    reward += (after[OX] - before[OX]) * 1.0
-    complete = after[OX] < 2 * VOXEL
+    reward = abs(before["beam.x"] - before["robot.x"]) - abs(after["beam.x"] - after["robot.x"])
+    reward += (after["beam.x"] - before["beam.x"]) * 1.0
+    complete = after["beam.x"] < 2 * VOXEL
     if complete:
         reward += 1.0
     return reward, complete
@@ -240,9 +239,10 @@ def catch(before, after, episode):
     """CatchSmallRect: the robot's approach to the package in x, plus 10 x the package's
     change in height while it is below y = 0.5 (letting it fall costs). No end but the step
     limit."""
-    reward = abs(before[RX] - before[OX]) - abs(after[RX] - after[OX])
-    if after[OY] < 5.0 * VOXEL:
-        reward += 10 * (after[OY] - before[OY])
+    reward = (abs(before["robot.x"] - before["package.x"])
+              - abs(after["robot.x"] - after["package.x"]))  # fmt: skip
+    if after["package.y"] < 5.0 * VOXEL:
+        reward += 10 * (after["package.y"] - before["package.y"])
     return reward, False
 
 

@@ -1,6 +1,6 @@
 """Several goals in a row (EvoGym ``envs/multi_goal.py``): BidirectionalWalker."""
 
-from voxelgym.suite._common import RX, VOXEL
+from voxelgym.suite._common import VOXEL
 from voxelgym.taskspec import (
     Com,
     EpisodeValue,
@@ -43,8 +43,8 @@ def biwalk(before, after, goals: Goals):
     reward, reached = 0, True
     while reached and goals.current != len(goals.xs):
         x_goal = goals.xs[goals.current]
-        dist_init = abs(x_goal * VOXEL - before[RX])
-        dist_final = abs(x_goal * VOXEL - after[RX])
+        dist_init = abs(x_goal * VOXEL - before["robot.x"])
+        dist_final = abs(x_goal * VOXEL - after["robot.x"])
         reward = dist_init - dist_final
         reached = dist_final < 2 * VOXEL
         if reached:

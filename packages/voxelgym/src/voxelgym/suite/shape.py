@@ -3,25 +3,28 @@ ground, observing only the robot's relative point positions."""
 
 from voxelgym.taskspec import Com, HullArea, Relative, Span, Task, register_task
 
-SHAPE = 2  # measurements: Com(robot) x, y, then the shape measure
-
 
 def change(sign: float, scale: float):
-    """``scale`` x the change of the shape measure, ``sign`` +1 to grow it, -1 to shrink."""
+    """``scale`` x the change of the hull area, ``sign`` +1 to grow it, -1 to shrink."""
 
     def outcome(before, after, episode):
         if sign > 0:
-            reward = (after[SHAPE] - before[SHAPE]) * scale
+            reward = (after["robot.hull_area"] - before["robot.hull_area"]) * scale
         else:
-            reward = (before[SHAPE] - after[SHAPE]) * scale
+            reward = (before["robot.hull_area"] - after["robot.hull_area"]) * scale
         return reward, False
 
     return outcome
 
 
-def span_change(before, after, episode):
-    reward = after[SHAPE] - before[SHAPE]
-    return reward, False
+def span_change(axis: int):
+    """The growth of the robot's span along ``axis`` (0 = x, 1 = y)."""
+    label = f"robot.span_{'xy'[axis]}"
+
+    def outcome(before, after, episode):
+        return after[label] - before[label], False
+
+    return outcome
 
 
 def _shape(id, summary, description, measure, outcome, steps, evogym_class):
@@ -68,7 +71,7 @@ _shape(
     "The reward is the growth of the robot's width (the span of its points in x). There is "
     "no goal. (EvoGym's id is misspelled; WingspanMaximizer-v0 is an alias.)",
     Span(0),
-    span_change,
+    span_change(0),
     600,
     "evogym.envs.change_shape:MaximizeXShape",
 )
@@ -78,7 +81,7 @@ _shape(
     "The reward is the growth of the robot's height (the span of its points in y). There "
     "is no goal.",
     Span(1),
-    span_change,
+    span_change(1),
     500,
     "evogym.envs.change_shape:MaximizeYShape",
 )

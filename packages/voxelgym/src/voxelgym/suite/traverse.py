@@ -5,7 +5,7 @@ right."""
 
 import math
 
-from voxelgym.suite._common import HEADING, RX, RY, VOXEL, upright
+from voxelgym.suite._common import VOXEL, upright
 from voxelgym.taskspec import (
     Com,
     FloorSight,
@@ -27,15 +27,15 @@ def stairs(goal_x=None, window=None, fall_y=None):
     order."""
 
     def outcome(before, after, episode):
-        reward = after[RX] - before[RX]
+        reward = after["robot.x"] - before["robot.x"]
         terminated = False
-        if goal_x is not None and after[RX] > goal_x:
+        if goal_x is not None and after["robot.x"] > goal_x:
             terminated = True
             reward += 2.0
-        if fall_y is not None and after[RY] < fall_y:
+        if fall_y is not None and after["robot.y"] < fall_y:
             reward -= 3.0
             terminated = True
-        if window is not None and not upright(after[HEADING], window):
+        if window is not None and not upright(after["robot.heading"], window):
             terminated = True
             reward -= 3.0
         return reward, terminated
