@@ -417,19 +417,27 @@ def preset(name: str) -> RunConfig:
     return RunConfig.from_mapping(PRESETS[name])
 
 
-def load_toml(path: str | Path, base: RunConfig) -> RunConfig:
-    """Settings from a TOML file (top-level keys named like the RunConfig fields)."""
+def read_toml(path: str | Path, what: str) -> dict[str, Any]:
+    """A TOML file's tables, or one ConfigError line saying why ``what`` (``config file``,
+    ``plan file``) cannot be read."""
     try:
         with open(path, "rb") as f:
-            values = tomllib.load(f)
+            return tomllib.load(f)
     except FileNotFoundError:
-        raise ConfigError(f"config file {path} does not exist") from None
+        raise ConfigError(f"{what} {path} does not exist") from None
+    except IsADirectoryError:
+        raise ConfigError(f"{what} {path} is a folder") from None
     except tomllib.TOMLDecodeError as exc:
-        raise ConfigError(f"config file {path} is not valid TOML: {exc}") from None
+        raise ConfigError(f"{what} {path} is not valid TOML: {exc}") from None
     except UnicodeDecodeError as exc:
-        raise ConfigError(f"config file {path} is not UTF-8 text (byte {exc.start})") from None
+        raise ConfigError(f"{what} {path} is not UTF-8 text (byte {exc.start})") from None
     except OSError as exc:
-        raise ConfigError(f"config file {path} cannot be read: {exc.strerror}") from None
+        raise ConfigError(f"{what} {path} cannot be read: {exc.strerror}") from None
+
+
+def load_toml(path: str | Path, base: RunConfig) -> RunConfig:
+    """Settings from a TOML file (top-level keys named like the run's settings)."""
+    values = read_toml(path, "config file")
     if "preset" in values:
         base = preset(str(values.pop("preset")))
     check_search_settings(values, str(values.get("search", base.search)))

@@ -11,12 +11,18 @@ from __future__ import annotations
 import dataclasses
 import itertools
 import math
-import tomllib
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-from codesign.config import ConfigError, RunConfig, normalise_task, preset, setting_names
+from codesign.config import (
+    ConfigError,
+    RunConfig,
+    normalise_task,
+    preset,
+    read_toml,
+    setting_names,
+)
 
 PLAN_KEYS = ("base", "grid", "reevaluate", "study")
 REEVALUATE_KEYS = ("iterations", "top", "all")
@@ -186,20 +192,7 @@ def from_mapping(
 
 def load(path: str | Path) -> StudyPlan:
     """A plan from a TOML file."""
-    try:
-        with open(path, "rb") as f:
-            data = tomllib.load(f)
-    except FileNotFoundError:
-        raise ConfigError(f"plan file {path} does not exist") from None
-    except IsADirectoryError:
-        raise ConfigError(f"plan file {path} is a folder") from None
-    except tomllib.TOMLDecodeError as exc:
-        raise ConfigError(f"plan file {path} is not valid TOML: {exc}") from None
-    except UnicodeDecodeError as exc:
-        raise ConfigError(f"plan file {path} is not UTF-8 text (byte {exc.start})") from None
-    except OSError as exc:
-        raise ConfigError(f"plan file {path} cannot be read: {exc.strerror}") from None
-    return from_mapping(data, str(path), Path(path).parent)
+    return from_mapping(read_toml(path, "plan file"), str(path), Path(path).parent)
 
 
 def _resolve_task_modules(plan: StudyPlan, folder: Path) -> StudyPlan:
