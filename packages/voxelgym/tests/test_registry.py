@@ -234,9 +234,9 @@ def test_outcomes_read_measurements_by_name_and_each_is_measured_once():
     env.reset(seed=0)
     now = env.runtime.measures()
     assert now["package.y"] == now[3] == env.runtime.com("package")[1]
-    with pytest.raises(KeyError, match="no measurement 'box.x'; this task measures robot.x"):
+    with pytest.raises(KeyError, match=r"no measurement 'box\.x'; this task measures robot\.x"):
         _ = now["box.x"]
     twice = dataclasses.replace(task, id="Twice-v0", measures=(ts.Com(), ts.Com()))
-    with pytest.raises(ValueError, match="measures robot.x, robot.y twice"):
+    with pytest.raises(ValueError, match=r"measures robot\.x, robot\.y twice"):
         voxelgym.add_task(twice)
     assert "Twice-v0" not in ts.TASKS
