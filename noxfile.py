@@ -170,11 +170,42 @@ def _benchmarks(session: nox.Session, short: bool) -> None:
     if missing:
         session.error(f"noxfile.SHORT has no small setting for {', '.join(sorted(missing))}")
     evogym = os.environ.get("EVOGYM_PYTHON")
+    commands = []
     for script in scripts:
         args = list(SHORT[script.name]) if short else []
         if script.name == "evosim_compat.py" and evogym:
             args += ["--evogym", evogym]
-        session.run("python", str(script.relative_to(ROOT)), *args, *session.posargs)
+        commands.append([str(script.relative_to(ROOT)), *args, *session.posargs])
+    if not short:  # the figures docs/benchmarks.md quotes: one script at a time
+        for command in commands:
+            session.run("python", *command)
+        return
+    _run_two_at_a_time(session, commands)
+
+
+def _run_two_at_a_time(session: nox.Session, commands: list[list[str]]) -> None:
+    """The short benchmarks two at a time (most are a single-threaded numba compile, and
+    their figures are not quoted): each one's output printed whole when it ends; the
+    session fails if any does."""
+    import subprocess
+    from concurrent.futures import ThreadPoolExecutor
+
+    python = str(Path(session.bin) / "python")
+
+    def run(command: list[str]) -> tuple[list[str], subprocess.CompletedProcess]:
+        done = subprocess.run([python, *command], cwd=ROOT, capture_output=True, text=True)
+        return command, done
+
+    failed = []
+    with ThreadPoolExecutor(max_workers=2) as pool:
+        for command, done in pool.map(run, commands):
+            session.log(f"python {' '.join(command)}")
+            print(done.stdout, end="", flush=True)
+            if done.returncode != 0:
+                print(done.stderr, end="", flush=True)
+                failed.append(command[0])
+    if failed:
+        session.error(f"benchmarks failed: {', '.join(failed)}")
 
 
 @nox.session
