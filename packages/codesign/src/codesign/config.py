@@ -7,6 +7,7 @@ resumed run uses exactly the settings it started with.
 from __future__ import annotations
 
 import dataclasses
+import functools
 import json
 import math
 import tomllib
@@ -17,7 +18,13 @@ from typing import Any
 from adacontrol.mi import MI_FITS
 from codesign.components import check_components
 from codesign.errors import ConfigError
-from codesign.schedules import MAX_BUDGET, canonical_schedule, parse_schedule
+from codesign.schedules import (
+    MAX_BUDGET,
+    SCHEDULES,
+    NoSettings,
+    canonical_schedule,
+    parse_schedule,
+)
 from codesign.schedules import training_range as _training_range
 from codesign.searches import SEARCHES, check_search_settings
 
@@ -111,15 +118,14 @@ class RunConfig:
     def settings(self) -> dict[str, Any]:
         """Every setting of this run by name, flat: the common ones, then its schedule's and
         its search's own (what is stored, and what plans and the CLI name)."""
-        out = {f.name: getattr(self, f.name) for f in fields(self) if f.name not in _HOLDERS}
+        out = {name: getattr(self, name) for name in _common_defaults()}
         out.update(dataclasses.asdict(self.schedule_settings))
         out.update(dataclasses.asdict(self.search_settings))
         return out
 
     def default_of(self, name: str) -> Any:
         """The default of setting ``name`` (common, or any registered kind's own)."""
-        defaults = {f.name: f.default for f in fields(self) if f.name not in _HOLDERS}
-        return {**defaults, **_kind_defaults()}[name]
+        return {**_common_defaults(), **_kind_defaults()}[name]
 
     def validate(self) -> RunConfig:
         """Raise :class:`ConfigError` naming the first bad setting; return self."""
@@ -197,8 +203,7 @@ class RunConfig:
         run does not select has no effect and is left out (a plan's base may set L for its
         fixed cells); a name no kind knows is an error."""
         base = base or cls()
-        defaults = {**{f.name: f.default for f in fields(cls) if f.name not in _HOLDERS},
-                    **_kind_defaults()}  # fmt: skip
+        defaults = {**_common_defaults(), **_kind_defaults()}
         unknown = sorted(set(values) - set(defaults))
         if unknown:
             raise ConfigError(f"unknown setting(s): {', '.join(unknown)}")
@@ -217,7 +222,7 @@ class RunConfig:
             out["schedule"] = canonical_schedule(out["schedule"])
         if "shape" in out:
             out["shape"] = "{}x{}".format(*parse_shape(out["shape"]))
-        common = {k: v for k, v in out.items() if k in _common_names()}
+        common = {k: v for k, v in out.items() if k in _common_defaults()}
         schedule = common.get("schedule", base.schedule)
         search = common.get("search", base.search)
         # every kind setting known so far: set aside earlier, the base's own, given now
@@ -237,34 +242,31 @@ class RunConfig:
 _HOLDERS = ("schedule_settings", "search_settings", "unselected")
 
 
+@functools.cache
 def _field_names(settings_type: type) -> frozenset[str]:
     return frozenset(f.name for f in fields(settings_type))
 
 
-def _common_names() -> frozenset[str]:
-    return frozenset(f.name for f in fields(RunConfig) if f.name not in _HOLDERS)
+@functools.cache
+def _common_defaults() -> dict[str, Any]:
+    """The common settings (RunConfig's own fields) and their defaults, in field order."""
+    return {f.name: f.default for f in fields(RunConfig) if f.name not in _HOLDERS}
 
 
 def _schedule_type(schedule: str) -> type:
     """The settings dataclass of the schedule's kind (no settings for an unknown one: its
     validation says what is wrong)."""
-    from codesign.schedules import SCHEDULES, NoSettings
-
     entry = SCHEDULES.get(str(schedule).partition(":")[0])
     return entry.settings_type if entry else NoSettings
 
 
 def _search_type(search: str) -> type:
-    from codesign.schedules import NoSettings
-
     entry = SEARCHES.get(search)
     return entry.settings_type if entry else NoSettings
 
 
 def _kind_defaults() -> dict[str, Any]:
     """Every registered kind's own settings and their defaults."""
-    from codesign.schedules import SCHEDULES
-
     out: dict[str, Any] = {}
     for kind in [*SCHEDULES.values(), *SEARCHES.values()]:
         out.update({f.name: f.default for f in fields(kind.settings_type)})
@@ -285,7 +287,7 @@ _NAME_ORDER = (
 def setting_names() -> tuple[str, ...]:
     """Every setting a run, a plan or the CLI may name (the common ones and every registered
     kind's own), in the order run names list them."""
-    names = [*[f.name for f in fields(RunConfig) if f.name not in _HOLDERS], *_kind_defaults()]
+    names = [*_common_defaults(), *_kind_defaults()]
     known = [n for n in _NAME_ORDER if n in names]
     return (*known, *[n for n in names if n not in known])
 

@@ -135,8 +135,9 @@ def from_mapping(
     base = data.get("base", {})
     if not isinstance(base, dict):
         raise ConfigError(f"{source}: [base] must be a table of settings")
+    names = setting_names()
     for key in base:
-        if key != "preset" and key not in setting_names():
+        if key != "preset" and key not in names:
             raise ConfigError(f"{source}: [base] has unknown setting {key!r}")
         _scalar(f"{source} [base]", key, base[key])
     grids_in = data.get("grid")
@@ -150,10 +151,10 @@ def from_mapping(
             raise ConfigError(f"{source}: grid {index} is empty; give at least one setting")
         out = {}
         for key, values in grid.items():
-            if key not in setting_names():
+            if key not in names:
                 raise ConfigError(
                     f"{source}: grid {index} varies {key!r}, which is not a run setting "
-                    f"(settings: {', '.join(setting_names())})"
+                    f"(settings: {', '.join(names)})"
                 )
             values = values if isinstance(values, list) else [values]
             if not values:

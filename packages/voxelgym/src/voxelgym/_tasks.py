@@ -197,12 +197,9 @@ class EnvTask:
         self.episode = None
         self._outcome_takes_unstable = _takes_unstable(spec.outcome)
         self._labels = {label: k for k, label in enumerate(spec.measure_labels())}
-        self.com_at: dict[str, int] = {}  # object name -> its COM's offset in the measurements
-        k = 0
-        for m in spec.measures:
-            if isinstance(m, ts.Com):
-                self.com_at.setdefault(m.name, k)
-            k += ts.measure_size(m)
+        # object name -> its COM's offset in the measurements (the label of its x)
+        self.com_at = {m.name: self._labels[f"{m.name}.x"] for m in spec.measures
+                       if isinstance(m, ts.Com)}  # fmt: skip
 
     def new_episode(self, rng: np.random.Generator, state=None) -> None:
         """Fresh episode state: ``state`` if given, else drawn from ``rng`` where the task
