@@ -8,7 +8,7 @@ import threading
 import numpy as np
 import pytest
 
-from codesign.pool import RETRIES, LocalPool
+from codesign.pool import RETRIES, LocalPool, PoolStats
 from codesign.training import SegmentJob, member_seed, run_segment
 from codesign.workers import WorkerError
 
@@ -114,3 +114,11 @@ def test_the_pool_counts_where_the_workers_time_goes():
                            "partly idle"}  # fmt: skip
     assert sum(shares.values()) == pytest.approx(1.0, abs=0.05)
     assert shares["all idle"] > 0
+    assert stats.time_text(pool.workers).startswith("rollout ")
+
+
+def test_time_text_is_empty_before_any_shard_finished():
+    """A resumed study replays its stored generations before its first shard returns: no
+    line of shares of no work (it read "partly idle 100%")."""
+    stats = PoolStats(first_shard=0.0)
+    assert stats.time_text(2) == ""

@@ -92,7 +92,10 @@ class PoolStats:
         return shares
 
     def time_text(self, workers: int) -> str:
-        """:meth:`time_shares` in one line."""
+        """:meth:`time_shares` in one line; empty until a shard has finished (a resumed study
+        replays its stored generations first, and shares of no work say nothing)."""
+        if self.shards == 0:
+            return ""
         shares = self.time_shares(workers)
         return ", ".join(f"{name} {share:.0%}" for name, share in shares.items())
 

@@ -208,9 +208,9 @@ class PlainStudyReporter(StudyTracker):
                     f"{name}: generation {generation}: {info['evaluations']}/{info['budget']} "
                     f"bodies, budget {info['final_budget']}, best fitness {_best(info)}"
                 )
-                if study.pool is not None and study.pool.stats.first_shard is not None:
-                    study.say(f"workers' time since this process's first shard: "
-                              f"{study.pool.stats.time_text(study.pool.workers)}")  # fmt: skip
+                shares = study.pool.stats.time_text(study.pool.workers) if study.pool else ""
+                if shares:
+                    study.say(f"workers' time since this process's first shard: {shares}")
 
         return self._tracker(name, config, kind, Logged)
 
