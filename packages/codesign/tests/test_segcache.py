@@ -3,6 +3,8 @@ the members it lacks are trained, and a study's exports are the same with and wi
 
 import dataclasses
 import json
+import threading
+import time
 
 import numpy as np
 from helpers import TINY_RUNS, codesign, study_exports
@@ -105,3 +107,88 @@ def test_a_study_gives_the_same_exports_with_and_without_the_cache(plan_file, wh
     assert not (folder / "cache").exists()
     assert sorted(p.name for p in (folder / "runs").iterdir()) == sorted(TINY_RUNS)
     assert study_exports(folder) == study_exports(whole)
+
+
+class Gated(Counting):
+    """Counting, but training starts only when ``gate`` opens (or fails, with ``fail``)."""
+
+    def __init__(self, fail: bool = False) -> None:
+        super().__init__()
+        self.gate, self.fail, self.trained = threading.Event(), fail, []
+
+    def run(self, jobs, progress=None):
+        assert self.gate.wait(timeout=60)
+        if self.fail:
+            raise RuntimeError("the worker pool failed")
+        return super().run(jobs, progress)
+
+
+def _run_in_thread(executor, jobs):
+    out: dict = {}
+
+    def target():
+        try:
+            out["result"] = executor.run(jobs)
+        except Exception as exc:  # the test reads it
+            out["error"] = exc
+
+    thread = threading.Thread(target=target)
+    thread.start()
+    return thread, out
+
+
+def _wait_until(condition) -> None:
+    for _ in range(600):
+        if condition():
+            return
+        time.sleep(0.05)
+    raise AssertionError("timed out")
+
+
+def test_a_member_another_run_is_training_is_waited_for_not_trained_twice(tmp_path):
+    """Two runs open at once reach the same segment: the second waits for the first's result
+    (the same bytes) instead of training it again, and trains only what the first lacks."""
+    cache = SegmentCache(tmp_path / "cache")
+    first, second = Gated(), Counting()
+    thread, out = _run_in_thread(CachedExecutor(first, cache), [job([0, 1])])
+    _wait_until(lambda: len(cache._training) == 2)
+    waiting, out2 = _run_in_thread(CachedExecutor(second, cache), [job([0, 1, 2])])
+    _wait_until(lambda: len(cache._training) == 3)  # member 2 claimed by the second
+    first.gate.set()
+    thread.join(60)
+    waiting.join(60)
+    assert first.trained == [0, 1]
+    assert second.trained == [2]  # 0 and 1 waited for
+    plain = [r for shard in LocalExecutor().run([job([0, 1, 2])]) for r in shard]
+    for result, reference in zip(out2["result"][0], plain, strict=True):
+        _same(result, reference)
+    for result, reference in zip(out["result"][0], plain[:2], strict=True):
+        _same(result, reference)
+    assert cache._training == {}
+    stats = json.loads((tmp_path / "cache" / "stats.json").read_text())
+    assert (stats["hits"], stats["misses"]) == (2, 3)
+
+
+def test_a_member_whose_trainer_failed_is_trained_by_the_run_waiting_for_it(tmp_path):
+    cache = SegmentCache(tmp_path / "cache")
+    failing = Gated(fail=True)
+    thread, out = _run_in_thread(CachedExecutor(failing, cache), [job([1])])
+    _wait_until(lambda: len(cache._training) == 1)
+    second, awaits = Counting(), []
+    claim = cache.claim
+
+    def recording_claim(keys, found):
+        claimed, awaited = claim(keys, found)
+        awaits.append(len(awaited))
+        return claimed, awaited
+
+    cache.claim = recording_claim
+    waiting, out2 = _run_in_thread(CachedExecutor(second, cache), [job([1])])
+    _wait_until(lambda: awaits == [1])  # the second waits on the first's claim
+    failing.gate.set()
+    thread.join(60)
+    waiting.join(60)
+    assert isinstance(out["error"], RuntimeError)
+    assert second.trained == [1]
+    _same(out2["result"][0][0], LocalExecutor().run([job([1])])[0][0])
+    assert cache._training == {}

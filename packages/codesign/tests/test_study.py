@@ -66,6 +66,29 @@ def test_kill_9_of_the_study_then_resume_gives_the_uninterrupted_exports(
     assert study_exports(folder) == study_exports(whole)
 
 
+def test_resume_only_some_runs_leaves_the_others_as_they_are(plan_file, whole, tmp_path):
+    """--only works on the runs it names (globs); the rest continue in a later session, and
+    the study ends equal to the uninterrupted one. A pattern matching no run: one line."""
+    folder = tmp_path / "killed"
+    kill_study_mid_way(plan_file, folder)
+    before = {s.name: (s.state, s.body_iterations) for s in studies.statuses(folder)}
+    out = codesign("study", "resume", str(folder), "--only", "*-seed1", "--quiet")
+    after = {s.name: (s.state, s.body_iterations) for s in studies.statuses(folder)}
+    for name in TINY_RUNS:
+        if name.endswith("seed1"):
+            assert after[name][0] == "finished"
+            assert exports(folder / "runs" / name) == exports(whole / "runs" / name)
+        else:
+            assert after[name] == before[name]
+    assert "runs finished" in out.stdout
+    bad = run_cli("study", "resume", str(folder), "--only", "Carrier-*")
+    assert bad.exit_code == 1
+    assert "--only 'Carrier-*' matches no run of this study" in bad.output
+    assert len(bad.output.strip().splitlines()) == 1
+    codesign("study", "resume", str(folder), "--quiet")
+    assert study_exports(folder) == study_exports(whole)
+
+
 def test_report_takes_a_study_folder(whole, tmp_path):
     out = tmp_path / "report"
     codesign("report", str(whole), "--out", str(out))

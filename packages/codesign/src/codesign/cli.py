@@ -650,7 +650,7 @@ def _print_estimate(plan, workers, quiet) -> float:
     return cost.core_seconds
 
 
-def _run_study(folder, pool, in_flight, segment_cache, quiet, log) -> None:
+def _run_study(folder, pool, in_flight, segment_cache, quiet, log, only=()) -> None:
     from codesign import study as studies
     from codesign.study_progress import study_reporter
 
@@ -659,7 +659,7 @@ def _run_study(folder, pool, in_flight, segment_cache, quiet, log) -> None:
     _print_estimate(plan, pool.workers, quiet=True)
     reporter = study_reporter("quiet" if quiet else log)
     try:
-        summary = studies.execute(folder, pool, reporter, in_flight, segment_cache)
+        summary = studies.execute(folder, pool, reporter, in_flight, segment_cache, only)
     except EXPECTED as exc:
         _fail(exc)
     except KeyboardInterrupt:
@@ -690,21 +690,28 @@ def _run_study(folder, pool, in_flight, segment_cache, quiet, log) -> None:
 
 @study.command("resume")
 @click.argument("folder", type=click.Path(file_okay=False))
+@click.option(
+    "--only",
+    multiple=True,
+    metavar="PATTERN",
+    help="Work on these runs only (a shell glob on run names, repeatable); the others are "
+    "left as they are. Example: --only 'BridgeWalker-v0-*'.",
+)
 @_backend_options
-def study_resume(folder, backend, address, in_flight, segment_cache, workers, quiet,
+def study_resume(folder, only, backend, address, in_flight, segment_cache, workers, quiet,
                  log) -> None:  # fmt: skip
     """Continue a study (after a crash, Ctrl-C or kill -9) with its stored plan; any backend
     and any number of workers give the same results."""
     from codesign import study as studies
 
     try:
-        studies.load(folder)
+        studies.selected(studies.load(folder), only)
         studies.check_writable(folder)  # before a pool starts
         pool = _pool(backend, workers, address)
     except EXPECTED as exc:
         _fail(exc)
     with pool:
-        _run_study(folder, pool, in_flight, segment_cache, quiet, log)
+        _run_study(folder, pool, in_flight, segment_cache, quiet, log, only)
 
 
 @study.command("show")

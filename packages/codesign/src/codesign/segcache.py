@@ -100,6 +100,7 @@ class SegmentCache:
         self.folder = Path(folder)
         self.folder.mkdir(parents=True, exist_ok=True)
         self._lock = threading.Lock()
+        self._training: dict[str, threading.Event] = {}  # keys a caller is training now
         self.stats = self._load_stats()
 
     def _load_stats(self) -> CacheStats:
@@ -128,6 +129,30 @@ class SegmentCache:
         tmp.write_bytes(pickle.dumps(result, protocol=pickle.HIGHEST_PROTOCOL))
         tmp.replace(path)
 
+    def claim(self, keys: list[list[str]], found: list[list]) -> tuple[set, dict]:
+        """For every member ``found`` lacks: read it if it was written since, wait for it
+        if another caller is training it (its pair -> an Event set when that ends), or
+        claim it for this caller, who must :meth:`release` it. Returns (claimed, awaited)."""
+        claimed: set[tuple[int, int]] = set()
+        awaited: dict[tuple[int, int], threading.Event] = {}
+        with self._lock:
+            for i, k in _missing(found):
+                key = keys[i][k]
+                if key in self._training:
+                    awaited[(i, k)] = self._training[key]
+                elif (entry := self.get(key)) is not None:
+                    found[i][k] = entry
+                else:
+                    self._training[key] = threading.Event()
+                    claimed.add((i, k))
+        return claimed, awaited
+
+    def release(self, keys: set[str]) -> None:
+        """End this caller's claim on ``keys`` (their entries written, or training failed)."""
+        with self._lock:
+            for key in keys:
+                self._training.pop(key).set()
+
     def count(self, hits: int, misses: int, iterations: int) -> None:
         with self._lock:
             s = self.stats
@@ -141,7 +166,9 @@ class SegmentCache:
 
 class CachedExecutor:
     """An :class:`~codesign.workers.Executor` that trains only the members the cache does
-    not hold and returns every shard's results as the inner executor would."""
+    not hold and returns every shard's results as the inner executor would. A member that
+    another run of the study is training at this moment is waited for, not trained twice
+    (the runs open at once reach the same segment together: AdaControl beside fixed:500)."""
 
     def __init__(self, inner, cache: SegmentCache) -> None:
         self.inner, self.cache = inner, cache
@@ -150,29 +177,51 @@ class CachedExecutor:
     def run(self, jobs: Sequence[SegmentJob], progress=None) -> list:
         keys = [[member_key(job, k) for k in range(len(job.ids))] for job in jobs]
         found = [[self.cache.get(key) for key in row] for row in keys]
-        hits = sum(hit is not None for row in found for hit in row)
-        todo, where = [], []  # reduced jobs of the members to train, and their job index
-        for i, job in enumerate(jobs):
-            missing = [k for k, hit in enumerate(found[i]) if hit is None]
-            if missing:
-                todo.append(_subset(job, missing))
-                where.append(i)
-            elif progress is not None:
-                progress(i, job.iterations)
-
-        def relay(j: int, n: int) -> None:
-            progress(where[j], n)
-
-        trained = self.inner.run(todo, None if progress is None else relay) if todo else []
-        for i, results in zip(where, trained, strict=True):
-            missing = iter(k for k, hit in enumerate(found[i]) if hit is None)
-            for result in results:
-                k = next(missing)
-                self.cache.put(keys[i][k], result)
-                found[i][k] = result
-        self.cache.count(hits, sum(len(t.ids) for t in todo), jobs[0].iterations if jobs else 0)
+        claimed, awaited = self.cache.claim(keys, found)
+        try:
+            trained = self._train(jobs, keys, found, claimed, progress)
+        finally:
+            self.cache.release({keys[i][k] for i, k in claimed})
+        for (i, k), done in awaited.items():
+            done.wait()
+            found[i][k] = self.cache.get(keys[i][k])
+        orphaned = _missing(found)  # their trainer failed: trained here after all
+        trained |= self._train(jobs, keys, found, orphaned, progress)
+        if progress is not None:
+            for i, job in enumerate(jobs):
+                if i not in trained:
+                    progress(i, job.iterations)
+        misses = len(claimed) + len(orphaned)
+        members = sum(len(job.ids) for job in jobs)
+        self.cache.count(members - misses, misses, jobs[0].iterations if jobs else 0)
         return [[{**r, "body_id": job.ids[k]} for k, r in enumerate(row)]
                 for job, row in zip(jobs, found, strict=True)]  # fmt: skip
+
+    def _train(self, jobs, keys, found, members: set[tuple[int, int]], progress) -> set[int]:
+        """Train ``members`` ((job, member) pairs) through the inner executor, store their
+        results, and return the jobs that had any."""
+        todo = []  # (job index, its members to train, the reduced job)
+        for i, job in enumerate(jobs):
+            picked = [k for k in range(len(job.ids)) if (i, k) in members]
+            if picked:
+                todo.append((i, picked, _subset(job, picked)))
+        if not todo:
+            return set()
+
+        def relay(j: int, n: int) -> None:
+            progress(todo[j][0], n)
+
+        reduced = [t[2] for t in todo]
+        trained = self.inner.run(reduced, None if progress is None else relay)
+        for (i, picked, _), results in zip(todo, trained, strict=True):
+            for k, result in zip(picked, results, strict=True):
+                self.cache.put(keys[i][k], result)
+                found[i][k] = result
+        return {t[0] for t in todo}
+
+
+def _missing(found: list[list]) -> set[tuple[int, int]]:
+    return {(i, k) for i, row in enumerate(found) for k, hit in enumerate(row) if hit is None}
 
 
 def _subset(job: SegmentJob, members: list[int]) -> SegmentJob:

@@ -12,6 +12,7 @@ alone, never on the backend, the number of workers, the other runs or failures.
 
 from __future__ import annotations
 
+import fnmatch
 import json
 import math
 import os
@@ -19,6 +20,7 @@ import shutil
 import sqlite3
 import threading
 import traceback
+from collections.abc import Sequence
 from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass
 from pathlib import Path
@@ -26,7 +28,7 @@ from pathlib import Path
 from codesign import plan as plans
 from codesign._version import __version__
 from codesign.config import RunConfig
-from codesign.errors import WorkerError
+from codesign.errors import ConfigError, WorkerError
 from codesign.segcache import CACHE_DIR, CachedExecutor, CacheStats, SegmentCache
 from codesign.store import (
     DB_NAME,
@@ -311,8 +313,24 @@ def _run_cell(folder: Path, index: int, cell: plans.Cell, plan, pool, reporter, 
             )
 
 
+def selected(plan: plans.StudyPlan, only: Sequence[str] = ()) -> list[bool]:
+    """Per cell of ``plan``, whether a session with ``--only`` patterns (shell globs on run
+    names; none: every run) works on it; a pattern that matches no run is refused."""
+    names = [cell.name for cell in plan.cells()]
+    for pattern in only:
+        if not any(fnmatch.fnmatchcase(name, pattern) for name in names):
+            raise ConfigError(f"--only {pattern!r} matches no run of this study "
+                             f"(its runs: {', '.join(names)})")  # fmt: skip
+    return [not only or any(fnmatch.fnmatchcase(n, p) for p in only) for n in names]
+
+
 def execute(
-    folder: str | Path, pool, reporter, in_flight: int | None = None, segment_cache: bool = True
+    folder: str | Path,
+    pool,
+    reporter,
+    in_flight: int | None = None,
+    segment_cache: bool = True,
+    only: Sequence[str] = (),
 ) -> StudySummary:
     """Run every unfinished run of a study folder to the end on ``pool``.
 
@@ -320,7 +338,8 @@ def execute(
     two) so that memory stays bounded while the pool always finds work. A failing run is
     recorded (its traceback in its ``errors.log`` or the study's) and the others go on. With
     ``segment_cache`` a member-segment that another run already trained is read back from
-    ``cache/`` (:mod:`codesign.segcache`): the same results, less training."""
+    ``cache/`` (:mod:`codesign.segcache`): the same results, less training. With ``only``
+    (run-name globs) the other runs are left as they are, for another session."""
     folder = Path(folder)
     plan = load(folder)
     check_writable(folder)
@@ -328,6 +347,7 @@ def execute(
     cache = SegmentCache(folder / CACHE_DIR) if segment_cache else None
     try:
         cells = plan.cells()
+        chosen = selected(plan, only)
         before = [run_status(folder, cell, plan) for cell in cells]
         reporter.study_started(folder, before, pool)
         failures: dict[str, str] = {}
@@ -350,7 +370,7 @@ def execute(
                 return
             reporter.run_finished(cell.name, run_status(folder, cell, plan))
 
-        todo = [(i, c) for i, c in enumerate(cells) if not before[i].finished]
+        todo = [(i, c) for i, c in enumerate(cells) if chosen[i] and not before[i].finished]
         width = max(1, in_flight or max(2, 2 * pool.workers))
         with ThreadPoolExecutor(max_workers=width, thread_name_prefix="run") as threads:
             for future in [threads.submit(work, i, c) for i, c in todo]:
