@@ -4,7 +4,10 @@ from __future__ import annotations
 
 import math
 import sys
+import threading
 import time
+
+_WRITE_LOCK = threading.Lock()  # every plain reporter of the process: whole lines
 
 
 class QuietReporter:
@@ -43,8 +46,12 @@ class PlainReporter(QuietReporter):
         self._seg_t = self.t0
 
     def _say(self, text: str) -> None:
+        """One line in one write: a study's runs report from threads of one process, and
+        print's separate write of the newline let two runs' lines run together."""
         elapsed = time.perf_counter() - self.t0
-        print(f"[{elapsed:8.1f}s] {text}", file=self.stream, flush=True)
+        with _WRITE_LOCK:
+            self.stream.write(f"[{elapsed:8.1f}s] {text}\n")
+            self.stream.flush()
 
     def run_started(self, config, evaluations_done: int, resumed: bool) -> None:
         verb = "resuming" if resumed else "starting"
