@@ -1,6 +1,7 @@
 """The analyses on synthetic run folders with known answers."""
 
 import math
+from types import SimpleNamespace
 
 import numpy as np
 import pytest
@@ -10,6 +11,8 @@ from synthetic import grid, make_run
 
 import learncurve as lc
 from codesign import analysis as an
+from codesign.store import RunStore
+from morph_evolve import body_hash
 
 
 def one_generation(ids, fitness, alpha=None, survivors=None, iterations=40):
@@ -93,6 +96,21 @@ def test_mi_per_generation_and_best_so_far(tmp_path):
     assert an.total_iterations(run) == 40.0
     assert an.mean_budget(run) == pytest.approx((10 + 11 + 11 + 11) / 4)  # largest budgets
     assert an.compute_to_converge(run) == 40.0  # 5 is not within 5 % of 9
+
+
+def test_iterations_per_evaluation_leaves_out_a_generation_still_training(tmp_path):
+    """An unfinished run's store holds the bodies of the generation in training; neither they
+    nor their iterations are in the committed generations, so they do not dilute the mean."""
+    gens = [one_generation([0, 1, 2], [1, 5, 2], iterations=30),
+            one_generation([1, 2, 3], [5, 2, 9], iterations=10)]  # fmt: skip
+    folder = make_run(tmp_path / "r", gens)
+    store = RunStore.open(folder)
+    store.add_bodies([SimpleNamespace(id=m, body=grid(m + 1), hash=body_hash(grid(m + 1)),
+                                      parent_id=None, generation=2) for m in (4, 5)])  # fmt: skip
+    store.close()
+    run = an.load(folder)
+    assert len(run.bodies) == 6
+    assert an.iterations_per_evaluation(run) == 40 / 4
 
 
 def test_high_performer_diversity_over_all_runs(tmp_path):

@@ -292,12 +292,13 @@ def best_so_far(run: RunData, use_true: bool | None = None) -> dict:
 
 
 def iterations_per_evaluation(run: RunData) -> float:
-    """PPO iterations (updates) spent per evaluated body over the whole run: C + 1 for a
-    body trained to budget C."""
+    """PPO iterations (updates) spent per evaluated body over the committed generations:
+    C + 1 for a body trained to budget C. The bodies of a generation still training are in
+    the store but neither their iterations nor they count."""
     if not run.generations:
         return math.nan
     last = run.generations[max(run.generations)]
-    return last["cumulative_iterations"] / max(len(run.bodies), 1)
+    return last["cumulative_iterations"] / max(last["evaluations"], 1)
 
 
 def total_iterations(run: RunData) -> float:
