@@ -35,11 +35,10 @@ def ray_address():
 
 
 @pytest.fixture(scope="module")
-def local(plan_file, tmp_path_factory):
-    """The tiny study on the local backend, the reference for every Ray study."""
-    folder = tmp_path_factory.mktemp("local") / "study"
-    codesign("study", str(plan_file), "--out", str(folder), "--workers", "2", "--quiet")
-    return study_exports(folder)
+def local(whole):
+    """The tiny study on the local backend (conftest's, which the cluster test reads too), the
+    reference for every Ray study."""
+    return study_exports(whole)
 
 
 def ray_study(*args):
