@@ -51,6 +51,14 @@ def kl_of(body: int) -> float:
     return 0.001 * (1 + body % 7)
 
 
+def member(body_id: int, generation: int, body: np.ndarray | None = None) -> SimpleNamespace:
+    """A morph-evolve member as ``RunStore.add_bodies`` reads it (``grid(body_id + 1)`` unless
+    ``body`` is given)."""
+    body = grid(body_id + 1) if body is None else body
+    return SimpleNamespace(id=body_id, body=body, hash=body_hash(body), parent_id=None,
+                           generation=generation)  # fmt: skip
+
+
 def make_run(
     folder: Path,
     generations: list[dict],
@@ -83,15 +91,7 @@ def make_run(
     seen: set[int] = set()
     cumulative = 0
     for g, gen in enumerate(generations):
-        members = []
-        for m in gen["members"]:
-            body = grids.get(m, grid(m + 1))
-            members.append(
-                SimpleNamespace(
-                    id=m, body=body, hash=body_hash(body), parent_id=None, generation=g
-                )
-            )
-        store.add_bodies(members)
+        store.add_bodies([member(m, g, grids.get(m)) for m in gen["members"]])
         seen |= set(gen["members"])
         cumulative += gen["iterations"]
         rec = SimpleNamespace(

@@ -1,7 +1,6 @@
 """The analyses on synthetic run folders with known answers."""
 
 import math
-from types import SimpleNamespace
 
 import numpy as np
 import pytest
@@ -12,7 +11,6 @@ from synthetic import grid, make_run
 import learncurve as lc
 from codesign import analysis as an
 from codesign.store import RunStore
-from morph_evolve import body_hash
 
 
 def one_generation(ids, fitness, alpha=None, survivors=None, iterations=40):
@@ -105,8 +103,7 @@ def test_iterations_per_evaluation_leaves_out_a_generation_still_training(tmp_pa
             one_generation([1, 2, 3], [5, 2, 9], iterations=10)]  # fmt: skip
     folder = make_run(tmp_path / "r", gens)
     store = RunStore.open(folder)
-    store.add_bodies([SimpleNamespace(id=m, body=grid(m + 1), hash=body_hash(grid(m + 1)),
-                                      parent_id=None, generation=2) for m in (4, 5)])  # fmt: skip
+    store.add_bodies([synthetic.member(m, generation=2) for m in (4, 5)])
     store.close()
     run = an.load(folder)
     assert len(run.bodies) == 6
